@@ -1,0 +1,40 @@
+cmake_minimum_required(VERSION 3.22)
+project(tiltsitter VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+
+option(TILTSITTER_BUILD_TESTS "Build the gtest suites" OFF)
+option(TILTSITTER_BUILD_BENCH "Build the Google Benchmark programs" OFF)
+if(DEFINED SKBUILD)
+  set(_py_default ON)
+else()
+  set(_py_default OFF)
+endif()
+option(TILTSITTER_BUILD_PYTHON "Build the pybind11 extension (ON under pip install)" ${_py_default})
+
+find_package(PkgConfig REQUIRED)
+# Bullet in float64: the -float64 libraries with -DBT_USE_DOUBLE_PRECISION (from the .pc file).
+pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(tomlplusplus REQUIRED)
+
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+
+add_subdirectory(core)
+
+if(TILTSITTER_BUILD_PYTHON)
+  add_subdirectory(bindings)
+endif()
+if(TILTSITTER_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(TILTSITTER_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

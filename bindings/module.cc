@@ -1,0 +1,156 @@
+// pybind11 module tiltsitter._core: a thin layer over the C++ engine.
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include "tiltsitter/model/config_io.h"
+#include "tiltsitter/model/identification.h"
+#include "tiltsitter/sim/simulator.h"
+
+namespace py = pybind11;
+using namespace tiltsitter;
+
+namespace {
+
+ActuatorVector ToActuators(py::array_t<double, py::array::c_style | py::array::forcecast> a) {
+  if (a.ndim() != 1 || a.shape(0) != kNumActuators) {
+    throw py::value_error("actuator command must have shape (6,) in the order "
+                          "tilt_L, tilt_R, thrust_L, thrust_R, elevon_L, elevon_R; got shape " +
+                          std::string(py::str(py::tuple(py::cast(std::vector<py::ssize_t>(a.shape(), a.shape() + a.ndim()))))));
+  }
+  ActuatorVector u;
+  for (int i = 0; i < kNumActuators; ++i) {
+    u[i] = a.at(i);
+    if (!std::isfinite(u[i])) {
+      throw py::value_error(std::string("actuator command ") + kActuatorNames[i] + " = " + std::to_string(u[i]) +
+                            ": must be finite");
+    }
+  }
+  return u;
+}
+
+py::array_t<double> Vec(const Eigen::Vector3d& v) { return py::array_t<double>(3, v.data()); }
+py::array_t<double> Quat(const Eigen::Quaterniond& q) {
+  const double d[4] = {q.w(), q.x(), q.y(), q.z()};
+  return py::array_t<double>(4, d);
+}
+py::array_t<double> Arr6(const ActuatorVector& a) { return py::array_t<double>(6, a.data()); }
+
+}  // namespace
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() = "tiltsitter C++ engine: plant, force model and identification tools";
+  py::register_exception<ConfigError>(m, "ConfigError", PyExc_ValueError);
+
+  m.attr("ACTUATOR_NAMES") = py::make_tuple("tilt_L", "tilt_R", "thrust_L", "thrust_R", "elevon_L", "elevon_R");
+
+  py::class_<SimConfig>(m, "SimConfig", "Airframe, sensors, simulation and wind parameters (embedded defaults)")
+      .def(py::init<>())
+      .def("load_file", [](SimConfig& c, const std::string& path) { LoadTomlFile(path, c); }, py::arg("path"),
+           "Override fields from a TOML file (partial). Raises ConfigError naming file, key, value, rule.")
+      .def("load_string", [](SimConfig& c, const std::string& text, const std::string& origin) { LoadToml(text, origin, c); },
+           py::arg("text"), py::arg("origin") = "<string>")
+      .def("set_wind_preset", [](SimConfig& c, const std::string& name) { c.wind = WindPreset(name); }, py::arg("name"))
+      .def("to_toml", [](SimConfig& c, const std::string& header) { return ToToml(c, header); }, py::arg("header") = "")
+      .def("fields", [](SimConfig& c) {
+        py::list out;
+        for (const auto& f : FlattenParams(c)) {
+          py::dict d;
+          d["path"] = f.path;
+          d["value"] = f.text.empty() ? py::cast(f.value) : py::cast(f.text);
+          d["unit"] = f.unit;
+          d["source"] = f.source;
+          d["doc"] = f.doc;
+          d["rule"] = f.rule;
+          out.append(d);
+        }
+        return out;
+      })
+      .def_property_readonly("mass", [](const SimConfig& c) { return c.airframe.mass.mass; })
+      .def_property_readonly("inertia", [](const SimConfig& c) {
+        return Vec(Eigen::Vector3d(c.airframe.mass.ixx, c.airframe.mass.iyy, c.airframe.mass.izz));
+      })
+      .def_property_readonly("max_thrust", [](const SimConfig& c) { return c.airframe.rotor.max_thrust(); })
+      .def_property_readonly("max_deflection", [](const SimConfig& c) { return c.airframe.actuators.max_elevon; })
+      .def_property("physics_dt", [](const SimConfig& c) { return c.sim.physics_dt; },
+                    [](SimConfig& c, double dt) {
+                      c.sim.physics_dt = dt;
+                      Validate(c, "physics_dt");
+                    });
+
+  m.def("write_file_atomic", &WriteFileAtomic, py::arg("path"), py::arg("content"));
+
+  py::class_<Simulator>(m, "Simulator", "One aircraft in one Bullet world (fixed physics step)")
+      .def(py::init<const SimConfig&>(), py::arg("config"))
+      .def("reset_hover", [](Simulator& s, std::uint64_t seed, py::array_t<double> p_W, double yaw, double thrust) {
+             auto p = p_W.unchecked<1>();
+             InitialCondition ic = HoverAt(Vector3d(p(0), p(1), p(2)), yaw);
+             ic.actuators = {0, 0, thrust, thrust, 0, 0};
+             s.Reset(seed, ic);
+           },
+           py::arg("seed"), py::arg("p_W"), py::arg("yaw") = 0.0, py::arg("thrust") = 0.0,
+           "Reset hovering at p_W (m, NED) with both motors at `thrust` (N).")
+      .def("reset_on_ground", [](Simulator& s, std::uint64_t seed, double tilt, double yaw) {
+             s.Reset(seed, LyingOnGround(s.config().airframe, tilt, yaw));
+           },
+           py::arg("seed"), py::arg("tilt") = 0.0, py::arg("yaw") = 0.0,
+           "Reset lying belly-down on the ground, rotors at `tilt` (rad).")
+      .def("step", [](Simulator& s, py::array_t<double> command, int n) {
+             const ActuatorVector u = ToActuators(command);
+             if (n < 1) throw py::value_error("n = " + std::to_string(n) + ": must be >= 1");
+             py::gil_scoped_release release;
+             for (int k = 0; k < n; ++k) s.Step(u);
+           },
+           py::arg("command"), py::arg("n") = 1, "Advance n physics steps holding the command (6,).")
+      .def_property_readonly("time", &Simulator::time)
+      .def_property_readonly("p_W", [](const Simulator& s) { return Vec(s.state().p_W); })
+      .def_property_readonly("v_W", [](const Simulator& s) { return Vec(s.state().v_W); })
+      .def_property_readonly("q_WB", [](const Simulator& s) { return Quat(s.state().q_WB); }, "(w, x, y, z)")
+      .def_property_readonly("w_B", [](const Simulator& s) { return Vec(s.state().w_B); })
+      .def_property_readonly("euler_zxy", [](const Simulator& s) {
+        const EulerZXY e = EulerZXYFromQuat(s.state().q_WB);
+        return Vec(Eigen::Vector3d(e.roll, e.pitch, e.yaw));
+      }, "(roll, pitch, yaw) rad, ZXY")
+      .def_property_readonly("actuator_state", [](const Simulator& s) { return Arr6(s.actuator_state()); })
+      .def_property_readonly("wind_W", [](const Simulator& s) { return Vec(s.wind_W()); })
+      .def_property_readonly("force_B", [](const Simulator& s) { return Vec(s.wrench_B().force_B); })
+      .def_property_readonly("torque_B", [](const Simulator& s) { return Vec(s.wrench_B().torque_B); })
+      .def_property_readonly("contact", [](const Simulator& s) { return s.contacts().any; })
+      .def_property_readonly("tail_contact", [](const Simulator& s) { return s.contacts().tail; })
+      .def("measurements", [](const Simulator& s) {
+        const Measurements& m = s.measurements();
+        py::dict d;
+        d["gyro_B"] = Vec(m.gyro_B);
+        d["accel_B"] = Vec(m.accel_B);
+        d["q_WB_est"] = Quat(m.q_WB_est);
+        d["airspeed"] = m.airspeed;
+        d["airspeed_valid"] = m.airspeed_valid;
+        d["gps_p_W"] = Vec(m.gps_p_W);
+        d["gps_v_W"] = Vec(m.gps_v_W);
+        d["gps_valid"] = m.gps_valid;
+        d["lidar_range"] = m.lidar_range;
+        d["lidar_valid"] = m.lidar_valid;
+        return d;
+      });
+
+  m.def("effectiveness", [](const SimConfig& c, double airspeed, double pitch) {
+        AeroModel model(c.airframe);
+        const TrimPoint t = SolveTrim(model, airspeed, pitch);
+        Eigen::Matrix<double, 4, 6> G = Effectiveness(model, t);
+        return py::make_tuple(Eigen::MatrixXd(G), t.thrust);
+      },
+      py::arg("config"), py::arg("airspeed") = 0.0, py::arg("pitch") = 0.0,
+      "Finite-difference effectiveness G (4x6) at a trim point and the trim thrust per rotor (N).");
+  m.def("wind_tunnel_moments", [](const SimConfig& c, double airspeed, double throttle, const std::string& actuator,
+                                  double deflection) {
+        int idx;
+        if (actuator == "tilt") idx = kTiltL;
+        else if (actuator == "elevon") idx = kElevonL;
+        else throw py::value_error("actuator = '" + actuator + "': must be 'tilt' or 'elevon'");
+        AeroModel model(c.airframe);
+        return WindTunnelMoments(model, airspeed, throttle, idx, deflection);
+      },
+      py::arg("config"), py::arg("airspeed"), py::arg("throttle"), py::arg("actuator"), py::arg("deflection"),
+      "(pitch, roll) moments in N m with one left actuator deflected (rad), zero angle of attack.");
+}

@@ -1,0 +1,274 @@
+"""The `tiltsitter` command line: a thin layer over the C++ engine."""
+import argparse
+import csv
+import json
+import math
+import os
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from . import ACTUATOR_NAMES, ConfigError, Simulator, effectiveness, load_config, wind_tunnel_moments
+from . import targets as tg
+
+WIND_PRESETS = ("calm", "paper_outdoor", "north_4")
+ROWS = {"p": 0, "q": 1, "r": 2, "thrust": 3}
+
+
+class UserError(Exception):
+    """Bad input from the user: printed without a traceback, exit status 1."""
+
+
+def _nonneg_float(name):
+    def parse(text):
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} = {text!r}: must be a number")
+        if not math.isfinite(v) or v < 0:
+            raise argparse.ArgumentTypeError(f"{name} = {text!r}: must be a finite number >= 0")
+        return v
+    return parse
+
+
+def _pitch_deg(text):
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--pitch-deg = {text!r}: must be a number")
+    if not math.isfinite(v) or not -180.0 <= v <= 180.0:
+        raise argparse.ArgumentTypeError(f"--pitch-deg = {text!r}: must be in [-180, 180]")
+    return v
+
+
+def _seed(text):
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--seed = {text!r}: must be an integer")
+    if v < 0 or v >= 2 ** 64:
+        raise argparse.ArgumentTypeError(f"--seed = {text!r}: must be in [0, 2^64)")
+    return v
+
+
+def _params_file(text):
+    p = Path(text)
+    if not p.is_file():
+        raise argparse.ArgumentTypeError(f"--params = {text!r}: no such file")
+    return p
+
+
+class _OutputDir:
+    """Writes into a temporary sibling directory, renamed into place on success only."""
+
+    def __init__(self, path):
+        self.path = Path(path)
+
+    def __enter__(self):
+        parent = self.path.resolve().parent
+        parent.mkdir(parents=True, exist_ok=True)
+        self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.path.name}.", dir=parent))
+        return self.tmp
+
+    def __exit__(self, exc_type, exc, tb):
+        if exc_type is not None:
+            shutil.rmtree(self.tmp, ignore_errors=True)
+            return False
+        if self.path.exists():
+            shutil.rmtree(self.path)
+        os.replace(self.tmp, self.path)
+        return False
+
+
+def _config(args):
+    try:
+        return load_config(getattr(args, "params", None), getattr(args, "wind", None))
+    except ConfigError as e:
+        raise UserError(str(e))
+
+
+# ---------------------------------------------------------------- effectiveness
+def cmd_effectiveness(args):
+    cfg = _config(args)
+    pitch = math.radians(args.pitch_deg)
+    G, thrust = effectiveness(cfg, args.airspeed, pitch)
+    print(f"Control effectiveness at airspeed {args.airspeed:.1f} m/s, pitch {args.pitch_deg:.1f} deg "
+          f"(trim thrust {thrust:.3f} N per rotor)")
+    print("rows: p, q, r in (rad/s^2)/unit; thrust in (m/s^2)/unit; units rad, rad, N, N, rad, rad")
+    print(f"{'':>8}" + "".join(f"{n:>11}" for n in ACTUATOR_NAMES))
+    for name, r in ROWS.items():
+        print(f"{name:>8}" + "".join(f"{G[r, c]:11.3f}" for c in range(6)))
+    rows = tg.targets_at(args.airspeed, pitch)
+    if rows:
+        print()
+        print(f"{'derivative':<44}{'target':>9}{'model':>9}{'error':>9}")
+        for act, row, target, desc in rows:
+            model = G[ROWS[row], ACTUATOR_NAMES.index(act)]
+            err = 100.0 * (model - target) / abs(target)
+            print(f"{act + ' -> ' + row + ': ' + desc:<44.44}{target:9.2f}{model:9.2f}{err:8.1f}%")
+    else:
+        print("\n(no calibration targets at this condition)")
+    return 0
+
+
+# ------------------------------------------------------------------- windtunnel
+WT_ANGLES_DEG = (-63.0, -37.8, -18.9, 0.0, 18.9, 37.8, 63.0)
+WT_THROTTLES = (0.0, 0.3, 0.5, 0.7)
+
+
+def windtunnel_table(cfg, airspeed=15.0):
+    rows = []
+    for actuator in ("tilt", "elevon"):
+        for thr in WT_THROTTLES:
+            for ang in WT_ANGLES_DEG:
+                m = wind_tunnel_moments(cfg, airspeed, thr, actuator, math.radians(ang))
+                rows.append({"actuator": actuator, "throttle": thr, "deflection_deg": ang,
+                             "pitch_moment_Nm": float(m[0]), "roll_moment_Nm": float(m[1])})
+    return rows
+
+
+def cmd_windtunnel(args):
+    cfg = _config(args)
+    rows = windtunnel_table(cfg, args.airspeed)
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    with _OutputDir(args.out) as out:
+        with open(out / "windtunnel.csv", "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
+            w.writeheader()
+            w.writerows(rows)
+        fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
+        colors = {0.0: "tab:blue", 0.3: "tab:orange", 0.5: "tab:green", 0.7: "tab:red"}
+        for ax, key, title in ((axes[0], "pitch_moment_Nm", "Pitch moment"),
+                               (axes[1], "roll_moment_Nm", "Roll moment (about the flow axis)")):
+            for actuator, style in (("elevon", "-o"), ("tilt", "--s")):
+                for thr in WT_THROTTLES:
+                    sel = [r for r in rows if r["actuator"] == actuator and r["throttle"] == thr]
+                    ax.plot([r["deflection_deg"] for r in sel], [r[key] for r in sel], style,
+                            color=colors[thr], ms=4,
+                            label=f"{actuator}, throttle {int(thr * 100)} %")
+            ax.set_xlabel("deflection of one actuator [deg]")
+            ax.set_ylabel(f"{title.split(' (')[0]} [N m]")
+            ax.set_title(f"{title}, {args.airspeed:g} m/s, AoA 0")
+            ax.grid(True, alpha=0.3)
+        axes[1].legend(fontsize=7, ncol=2)
+        fig.tight_layout()
+        fig.savefig(out / "windtunnel.png", dpi=120)
+        plt.close(fig)
+    # Orderings the paper reports (MODELING.md), checked on the sweep's 63 deg points.
+    def mag(actuator, thr, key):
+        return max(abs(r[key]) for r in rows if r["actuator"] == actuator and r["throttle"] == thr)
+    print(f"wind tunnel at {args.airspeed:g} m/s written to {args.out}/windtunnel.csv and windtunnel.png")
+    print(f"{'throttle':>9}{'pitch tilt':>12}{'pitch elev':>12}{'roll tilt':>12}{'roll elev':>12}   (max |M| N m)")
+    for thr in WT_THROTTLES:
+        print(f"{int(thr * 100):>8}%{mag('tilt', thr, 'pitch_moment_Nm'):12.3f}{mag('elevon', thr, 'pitch_moment_Nm'):12.3f}"
+              f"{mag('tilt', thr, 'roll_moment_Nm'):12.3f}{mag('elevon', thr, 'roll_moment_Nm'):12.3f}")
+    return 0
+
+
+# ------------------------------------------------------------------------- fly
+def cmd_fly(args):
+    cfg = _config(args)
+    if args.duration <= 0:
+        raise UserError(f"--duration = {args.duration}: must be > 0")
+    sim = Simulator(cfg)
+    # Open-loop flight from calm hover trim: the controllers drive `fly` once they exist;
+    # until then this flies the trim command with an elevon doublet and logs the response.
+    G, thrust = effectiveness(cfg, 0.0, 0.0)
+    sim.reset_hover(args.seed, np.array([0.0, 0.0, -10.0]), 0.0, thrust)
+    log_every = max(1, int(round(0.01 / cfg.physics_dt)))
+    n_steps = int(round(args.duration / cfg.physics_dt))
+    header = (["t"] + [f"p_W_{a}" for a in "xyz"] + [f"v_W_{a}" for a in "xyz"] + ["roll", "pitch", "yaw"]
+              + [f"w_B_{a}" for a in "xyz"] + [f"wind_W_{a}" for a in "xyz"]
+              + [f"cmd_{n}" for n in ACTUATOR_NAMES] + [f"act_{n}" for n in ACTUATOR_NAMES]
+              + [f"gyro_B_{a}" for a in "xyz"] + ["airspeed", "airspeed_valid", "lidar_range", "contact"])
+    with _OutputDir(args.out) as out:
+        with open(out / "log.csv", "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(header)
+            k = 0
+            while k < n_steps:
+                t = sim.time
+                doublet = 0.1 if 1.0 <= t < 1.3 else (-0.1 if 1.3 <= t < 1.6 else 0.0)
+                cmd = np.array([0.0, 0.0, thrust, thrust, doublet, doublet])
+                sim.step(cmd, log_every)
+                k += log_every
+                m = sim.measurements()
+                w.writerow([f"{sim.time:.4f}", *sim.p_W, *sim.v_W, *sim.euler_zxy, *sim.w_B, *sim.wind_W, *cmd,
+                            *sim.actuator_state, *m["gyro_B"], m["airspeed"], int(m["airspeed_valid"]),
+                            m["lidar_range"], int(sim.contact)])
+                if not np.all(np.isfinite(sim.p_W)):
+                    raise UserError("simulation diverged (non-finite state)")
+        summary = {"mode": "open-loop", "duration_s": args.duration, "seed": args.seed,
+                   "wind": args.wind, "final_p_W": list(map(float, sim.p_W)),
+                   "final_euler_zxy_rad": list(map(float, sim.euler_zxy)), "trim_thrust_N": thrust}
+        (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    print(f"open-loop flight of {args.duration:g} s (wind {args.wind}, seed {args.seed}) logged to {args.out}/log.csv")
+    print(f"final position {np.round(sim.p_W, 3)} m, attitude {np.round(np.degrees(sim.euler_zxy), 2)} deg")
+    return 0
+
+
+# --------------------------------------------------------------------- airframe
+def cmd_airframe(args):
+    cfg = _config(args)
+    text = cfg.to_toml("# TRE-tailsitter airframe (tiltsitter); units and sources on every line.")
+    if args.write:
+        from ._core import write_file_atomic
+        write_file_atomic(str(args.write), text)
+        print(f"wrote {args.write}")
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+def build_parser():
+    p = argparse.ArgumentParser(prog="tiltsitter", description="TRE-tailsitter simulation framework")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    def common(sp, wind=True):
+        sp.add_argument("--params", type=_params_file, help="TOML file overriding the embedded airframe")
+        if wind:
+            sp.add_argument("--wind", choices=WIND_PRESETS, default="calm", help="wind preset")
+
+    f = sub.add_parser("fly", help="fly the aircraft and write a log (open-loop until controllers land)")
+    common(f)
+    f.set_defaults(wind="paper_outdoor")
+    f.add_argument("--seed", type=_seed, default=0)
+    f.add_argument("--duration", type=_nonneg_float("--duration"), default=3.0, help="seconds")
+    f.add_argument("--out", default="runs/fly", help="output directory")
+    f.set_defaults(func=cmd_fly)
+
+    e = sub.add_parser("effectiveness", help="control effectiveness of the force model vs the targets")
+    common(e, wind=False)
+    e.add_argument("--airspeed", type=_nonneg_float("--airspeed"), default=0.0, help="m/s")
+    e.add_argument("--pitch-deg", type=_pitch_deg, default=0.0, help="deg (0 hover, -90 forward flight)")
+    e.set_defaults(func=cmd_effectiveness)
+
+    w = sub.add_parser("windtunnel", help="the paper's wind-tunnel sweep: moments to CSV and PNG")
+    common(w, wind=False)
+    w.add_argument("--airspeed", type=_nonneg_float("--airspeed"), default=15.0, help="m/s")
+    w.add_argument("--out", default="runs/windtunnel", help="output directory")
+    w.set_defaults(func=cmd_windtunnel)
+
+    a = sub.add_parser("airframe", help="print (or write) the airframe parameters as TOML")
+    common(a, wind=False)
+    a.add_argument("--write", type=Path, help="write to this file (atomically)")
+    a.set_defaults(func=cmd_airframe)
+    return p
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (UserError, ConfigError, ValueError) as e:
+        print(f"tiltsitter {args.command}: error: {e}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

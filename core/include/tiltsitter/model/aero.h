@@ -1,0 +1,112 @@
+// The force model: aerodynamics (full-envelope strip theory with elevons),
+// propulsion (thrust curve, advance ratio, H-force, reaction and gyroscopic
+// torques) and propwash (momentum theory). A pure function of plain structs,
+// no Bullet: the simulator, the wind tunnel and the effectiveness
+// identification all call the same code.
+#pragma once
+
+#include <array>
+#include <vector>
+
+#include "tiltsitter/model/airframe.h"
+#include "tiltsitter/model/state.h"
+
+namespace tiltsitter {
+
+// Section coefficients of one strip.
+struct SectionCoefficients {
+  double cl = 0, cd = 0, cm = 0;  // lift, drag, pitching moment about the local quarter chord
+};
+
+// Full-envelope NACA0012 section at angle of attack alpha (rad, any value,
+// wrapped to (-pi, pi]); flap_shift (rad) is the effective angle change of a
+// deflected elevon (positive = more lift) before flow-direction weighting.
+SectionCoefficients Section(const AeroParams& p, double lift_slope, double aspect_ratio,
+                            double alpha, double flap_shift, double flap_moment_ratio);
+
+// Per-airframe constants of the section model, precomputed once.
+struct SectionConstants {
+  SectionConstants() = default;
+  SectionConstants(const AeroParams& p, double lift_slope, double aspect_ratio, double flap_moment_ratio);
+  double a = 0, k_ind = 0, cd0 = 0, cd_max = 0, rev_lift = 0, rev_flap = 0, flap_moment_ratio = 0;
+  double inv_stall_t2 = 0, inv_rev_stall_t2 = 0;
+  int half_exponent = 4;
+};
+// Same as Section() from the cosine and sine of the angle of attack (no trigonometry inside but the flap's).
+SectionCoefficients SectionFast(const SectionConstants& k, double cos_alpha, double sin_alpha, double flap_shift);
+
+// Thin-airfoil flap effectiveness tau (dalpha/ddelta) for a flap chord ratio E.
+double FlapTau(double chord_ratio);
+// Thin-airfoil ratio -dCm_c/4 / dCl of a flap deflection (lift increment's centre of pressure aft of c/4, in chords).
+double FlapMomentRatio(double chord_ratio);
+
+// Momentum-theory induced velocity (m/s) at the disk for thrust T (N), axial
+// inflow v_axial (m/s, positive into the disk from the front, i.e. climb) and
+// edgewise speed v_edge (m/s); includes the empirical vortex-ring correction in descent.
+double InducedVelocity(double thrust, double rho, double disk_area, double v_axial, double v_edge);
+
+// Switches for tests and experiments.
+struct ForceOptions {
+  bool wing = true;        // strip-theory aerodynamics of the wing and elevons
+  bool propwash = true;    // slipstream over the wing
+  bool rotor_aero = true;  // advance-ratio thrust loss and H-force
+  bool rotor_torques = true;  // reaction and gyroscopic torques
+};
+
+struct RotorDiagnostics {
+  double thrust = 0;           // N, actual thrust along the rotor axis
+  double speed = 0;            // rad/s
+  double induced_velocity = 0; // m/s at the disk
+  double wash_radius = 0;      // m, slipstream radius at the wing
+  Vector3d axis_B = Vector3d::Zero();  // thrust direction
+  Vector3d hub_B = Vector3d::Zero();   // disk centre from CG
+};
+
+struct StripDiagnostics {
+  double y = 0;                // m, spanwise centre
+  double alpha = 0;            // rad, free-stream angle of attack
+  double alpha_washed = 0;     // rad, in the slipstream
+  double washed_fraction = 0;  // -, span fraction inside a slipstream
+  double dynamic_pressure = 0; // Pa, effective
+  Vector3d force_B = Vector3d::Zero();  // N
+};
+
+struct AeroDiagnostics {
+  std::array<RotorDiagnostics, 2> rotors;  // left, right
+  std::vector<StripDiagnostics> strips;    // (2 * strips_per_half), left tip -> right tip
+  Wrench wing, rotors_total;
+};
+
+// Precomputed strip geometry of one airframe. Compute() is const and thread-safe.
+class AeroModel {
+ public:
+  explicit AeroModel(const Airframe& airframe);
+
+  // Body wrench about the CG for the rigid-body state, actuator state `act`
+  // (order of state.h), actuator rates `act_rate` (for the gyroscopic torque of
+  // tilting rotors; rad/s, N/s) and wind velocity wind_W (m/s, NED).
+  Wrench Compute(const BodyState& body, const ActuatorVector& act, const ActuatorVector& act_rate,
+                 const Vector3d& wind_W, const ForceOptions& options = {},
+                 AeroDiagnostics* diag = nullptr) const;
+
+  // Actual rotor thrust (N) after the advance-ratio loss, for static thrust t_static.
+  double RotorThrust(double t_static, double v_axial) const;
+  // Rotor speed (rad/s) for static thrust t_static (N).
+  double RotorSpeed(double t_static) const;
+
+  const Airframe& airframe() const { return a_; }
+  double lift_slope() const { return lift_slope_; }
+
+ private:
+  struct Strip {
+    double y, width, chord, z_qc, z_mid, elevon_fraction;
+  };
+  Airframe a_;
+  std::vector<Strip> strips_;
+  double lift_slope_;   // 1/rad, finite-aspect-ratio slope (Helmbold)
+  double ar_;
+  double flap_tau_, flap_moment_ratio_;
+  SectionConstants section_;
+};
+
+}  // namespace tiltsitter

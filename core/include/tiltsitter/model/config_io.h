@@ -1,0 +1,72 @@
+// TOML loading, writing and validation of parameter structs through ParamVisitor.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "tiltsitter/model/params.h"
+
+namespace tiltsitter {
+
+// Type-erased callback over a root struct.
+struct VisitFn {
+  void* obj;
+  void (*fn)(void*, ParamVisitor&);
+  void operator()(ParamVisitor& v) const { fn(obj, v); }
+  template <Visitable T>
+  static VisitFn Of(T& t) {
+    return {&t, [](void* o, ParamVisitor& v) { static_cast<T*>(o)->Visit(v); }};
+  }
+};
+
+// Overrides the fields of `root` with the values in the TOML document `text`
+// (partial overrides allowed). `origin` names the file in error messages.
+// Throws ConfigError listing every problem (unknown key, wrong type, NaN,
+// out of range, violated rule); `root` is left unchanged on error.
+void LoadTomlString(const std::string& text, const std::string& origin, VisitFn root);
+
+template <Visitable T>
+void LoadToml(const std::string& text, const std::string& origin, T& root) {
+  T scratch = root;
+  LoadTomlString(text, origin, VisitFn::Of(scratch));
+  root = scratch;
+}
+
+// Reads a file and overrides `root` from it; errors name the file.
+std::string ReadTextFile(const std::string& path);
+template <Visitable T>
+void LoadTomlFile(const std::string& path, T& root) {
+  LoadToml(ReadTextFile(path), path, root);
+}
+
+// Validates ranges and rules of `root`; throws ConfigError naming `origin`.
+void ValidateParams(VisitFn root, const std::string& origin);
+template <Visitable T>
+void Validate(T& root, const std::string& origin = "<defaults>") {
+  ValidateParams(VisitFn::Of(root), origin);
+}
+
+// Writes `root` as a commented TOML document (unit and source on every key).
+std::string ToTomlString(VisitFn root, const std::string& header);
+template <Visitable T>
+std::string ToToml(T& root, const std::string& header = "") {
+  return ToTomlString(VisitFn::Of(root), header);
+}
+
+// Flat list of every field: "section.key" -> value in file units; for tests and docs.
+struct FlatField {
+  std::string path;    // section.key
+  double value;        // file units (degrees for _deg keys); NaN for choices
+  std::string text;    // value of a choice field
+  std::string unit, source, doc, rule;
+};
+std::vector<FlatField> Flatten(VisitFn root);
+template <Visitable T>
+std::vector<FlatField> FlattenParams(T& root) {
+  return Flatten(VisitFn::Of(root));
+}
+
+// Writes `content` to `path` atomically (temporary file + rename).
+void WriteFileAtomic(const std::string& path, const std::string& content);
+
+}  // namespace tiltsitter

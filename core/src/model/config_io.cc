@@ -1,0 +1,327 @@
+#include "tiltsitter/model/config_io.h"
+
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <toml++/toml.h>
+
+#include <unistd.h>
+
+namespace tiltsitter {
+
+namespace {
+
+// Shortest round-trip text of a double.
+std::string Shortest(double v) {
+  char buf[64];
+  auto r = std::to_chars(buf, buf + sizeof buf, v);
+  std::string s(buf, r.ptr);
+  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
+  return s;
+}
+
+std::string Join(const std::vector<std::string>& path, std::string_view key) {
+  std::string out;
+  for (const auto& p : path) out += p + ".";
+  out += key;
+  return out;
+}
+
+// Section names may be dotted ("sensors.gyro"): the path holds one entry per table level.
+struct SectionPath {
+  std::vector<std::string> parts;
+  std::vector<size_t> counts;
+  void Push(std::string_view name) {
+    size_t n = 0, start = 0;
+    while (true) {
+      const size_t dot = name.find('.', start);
+      parts.emplace_back(name.substr(start, dot == std::string_view::npos ? std::string_view::npos : dot - start));
+      ++n;
+      if (dot == std::string_view::npos) break;
+      start = dot + 1;
+    }
+    counts.push_back(n);
+  }
+  void Pop() {
+    parts.resize(parts.size() - counts.back());
+    counts.pop_back();
+  }
+};
+
+// Reads values from a parsed TOML table into the visited struct.
+class TomlReader : public ParamVisitor {
+ public:
+  TomlReader(const toml::table& root, std::string origin) : root_(root), origin_(std::move(origin)) {}
+
+  void BeginSection(std::string_view name, std::string_view) override {
+    sp_.Push(name);
+    std::string prefix;
+    for (const auto& p : path_) {
+      prefix += (prefix.empty() ? "" : ".") + p;
+      sections_.insert(prefix);
+    }
+  }
+  void EndSection() override { sp_.Pop(); }
+
+  void Real(const FieldSpec& spec, double& value) override {
+    const toml::node* n = Find(spec.key);
+    if (!n) return;
+    double v;
+    if (auto d = n->value_exact<double>()) {
+      v = *d;
+    } else if (auto i = n->value_exact<int64_t>()) {
+      v = static_cast<double>(*i);
+    } else {
+      Error(spec.key, *n, "must be a number");
+      return;
+    }
+    if (std::isnan(v)) return Error(spec.key, *n, "must not be NaN");
+    if (std::isinf(v)) return Error(spec.key, *n, "must be finite");
+    if (!InRange(spec, v)) return Error(spec.key, *n, RuleText(spec));
+    value = v * spec.scale;
+  }
+  void Integer(const FieldSpec& spec, int& value) override {
+    const toml::node* n = Find(spec.key);
+    if (!n) return;
+    auto i = n->value_exact<int64_t>();
+    if (!i) return Error(spec.key, *n, "must be an integer");
+    if (!InRange(spec, static_cast<double>(*i))) return Error(spec.key, *n, RuleText(spec));
+    value = static_cast<int>(*i);
+  }
+  void Choice(const FieldSpec& spec, std::string& value,
+              std::initializer_list<std::string_view> choices) override {
+    const toml::node* n = Find(spec.key);
+    if (!n) return;
+    auto s = n->value_exact<std::string>();
+    if (!s) return Error(spec.key, *n, "must be a string");
+    for (auto c : choices) {
+      if (c == *s) {
+        value = *s;
+        return;
+      }
+    }
+    std::string rule = "must be one of";
+    for (auto c : choices) rule += std::string(" ") + std::string(c);
+    Error(spec.key, *n, rule);
+  }
+  void Rule(bool holds, std::string_view keys, std::string_view rule) override {
+    if (!holds) pending_rules_.push_back(origin_ + ": " + std::string(keys) + ": " + std::string(rule));
+  }
+
+  // After the visit: reports keys and tables that no field consumed.
+  void CheckUnknown(const toml::table& t, const std::string& prefix) {
+    for (const auto& [k, node] : t) {
+      const std::string full = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+      if (const toml::table* sub = node.as_table()) {
+        if (!sections_.count(full)) {
+          errors_.push_back(Where(node) + ": unknown section [" + full + "]");
+          continue;
+        }
+        CheckUnknown(*sub, full);
+      } else if (!used_.count(full)) {
+        errors_.push_back(Where(node) + ": " + full + ": unknown key");
+      }
+    }
+  }
+  std::vector<std::string> errors_;
+  std::vector<std::string> pending_rules_;
+
+ private:
+  const toml::node* Find(std::string_view key) {
+    const toml::table* t = &root_;
+    for (const auto& p : path_) {
+      const toml::node* n = t->get(p);
+      if (!n) return nullptr;
+      t = n->as_table();
+      if (!t) return nullptr;  // reported as wrong type by CheckUnknown's caller
+    }
+    const std::string full = Join(path_, key);
+    used_.insert(full);
+    return t->get(key);
+  }
+  std::string Where(const toml::node& n) const {
+    const auto& src = n.source();
+    return origin_ + ":" + std::to_string(src.begin.line);
+  }
+  void Error(std::string_view key, const toml::node& n, const std::string& rule) {
+    std::ostringstream val;
+    if (auto s = n.value_exact<std::string>()) {
+      val << '"' << *s << '"';
+    } else if (n.is_table()) {
+      val << "<table>";
+    } else if (n.is_array()) {
+      val << "<array>";
+    } else {
+      n.visit([&](const auto& x) { val << x; });
+    }
+    errors_.push_back(Where(n) + ": " + Join(path_, key) + " = " + val.str() + ": " + rule);
+  }
+
+  const toml::table& root_;
+  std::string origin_;
+  SectionPath sp_;
+  std::vector<std::string>& path_ = sp_.parts;
+  std::set<std::string> sections_;
+  std::set<std::string> used_;
+};
+
+class Validator : public ParamVisitor {
+ public:
+  explicit Validator(std::string origin) : origin_(std::move(origin)) {}
+  void BeginSection(std::string_view name, std::string_view) override { sp_.Push(name); }
+  void EndSection() override { sp_.Pop(); }
+  void Real(const FieldSpec& spec, double& value) override {
+    const double fv = value / spec.scale;
+    if (!InRange(spec, fv)) Fail(spec.key, Shortest(fv), std::isnan(fv) ? "must not be NaN" : RuleText(spec));
+  }
+  void Integer(const FieldSpec& spec, int& value) override {
+    if (!InRange(spec, value)) Fail(spec.key, std::to_string(value), RuleText(spec));
+  }
+  void Choice(const FieldSpec& spec, std::string& value,
+              std::initializer_list<std::string_view> choices) override {
+    for (auto c : choices)
+      if (c == value) return;
+    Fail(spec.key, "\"" + value + "\"", "is not an allowed choice");
+  }
+  void Rule(bool holds, std::string_view keys, std::string_view rule) override {
+    if (!holds) errors_.push_back(origin_ + ": " + std::string(keys) + ": " + std::string(rule));
+  }
+  std::vector<std::string> errors_;
+
+ private:
+  void Fail(std::string_view key, const std::string& v, const std::string& rule) {
+    errors_.push_back(origin_ + ": " + Join(path_, key) + " = " + v + ": " + rule);
+  }
+  std::string origin_;
+  SectionPath sp_;
+  std::vector<std::string>& path_ = sp_.parts;
+};
+
+class Writer : public ParamVisitor {
+ public:
+  void BeginSection(std::string_view name, std::string_view doc) override {
+    sp_.Push(name);
+    if (!doc.empty()) out_ << "\n# " << doc;
+    out_ << "\n[" << Join(path_, "").substr(0, Join(path_, "").size() - 1) << "]\n";
+  }
+  void EndSection() override { sp_.Pop(); }
+  void Real(const FieldSpec& spec, double& value) override {
+    Line(spec, Shortest(value / spec.scale));
+  }
+  void Integer(const FieldSpec& spec, int& value) override { Line(spec, std::to_string(value)); }
+  void Choice(const FieldSpec& spec, std::string& value,
+              std::initializer_list<std::string_view>) override {
+    Line(spec, "\"" + value + "\"");
+  }
+  void Rule(bool, std::string_view, std::string_view) override {}
+  std::ostringstream out_;
+
+ private:
+  void Line(const FieldSpec& spec, const std::string& v) {
+    std::string lhs = std::string(spec.key) + " = " + v;
+    if (lhs.size() < 34) lhs.resize(34, ' ');
+    out_ << lhs << " # " << spec.unit << "; source: " << spec.source << "; " << spec.doc << "\n";
+  }
+  SectionPath sp_;
+  std::vector<std::string>& path_ = sp_.parts;
+};
+
+class Flattener : public ParamVisitor {
+ public:
+  void BeginSection(std::string_view name, std::string_view) override { sp_.Push(name); }
+  void EndSection() override { sp_.Pop(); }
+  void Real(const FieldSpec& s, double& v) override { Add(s, v / s.scale, ""); }
+  void Integer(const FieldSpec& s, int& v) override { Add(s, v, ""); }
+  void Choice(const FieldSpec& s, std::string& v, std::initializer_list<std::string_view>) override {
+    Add(s, std::nan(""), v);
+  }
+  void Rule(bool, std::string_view, std::string_view) override {}
+  std::vector<FlatField> out_;
+
+ private:
+  void Add(const FieldSpec& s, double v, const std::string& text) {
+    out_.push_back({Join(path_, s.key), v, text, std::string(s.unit), std::string(s.source),
+                    std::string(s.doc), RuleText(s)});
+  }
+  SectionPath sp_;
+  std::vector<std::string>& path_ = sp_.parts;
+};
+
+[[noreturn]] void Throw(const std::vector<std::string>& errors) {
+  std::string msg;
+  for (size_t i = 0; i < errors.size(); ++i) msg += (i ? "\n" : "") + errors[i];
+  throw ConfigError(msg);
+}
+
+}  // namespace
+
+void LoadTomlString(const std::string& text, const std::string& origin, VisitFn root) {
+  toml::table table;
+  try {
+    table = toml::parse(text, origin);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream os;
+    os << origin << ":" << e.source().begin.line << ":" << e.source().begin.column
+       << ": TOML syntax error: " << e.description();
+    throw ConfigError(os.str());
+  }
+  TomlReader reader(table, origin);
+  root(reader);
+  reader.CheckUnknown(table, "");
+  if (!reader.errors_.empty()) Throw(reader.errors_);
+  // Cross-field rules are checked on the merged values (defaults + file).
+  Validator v(origin);
+  root(v);
+  if (!v.errors_.empty()) Throw(v.errors_);
+}
+
+std::string ReadTextFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError(path + ": cannot open file");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+void ValidateParams(VisitFn root, const std::string& origin) {
+  Validator v(origin);
+  root(v);
+  if (!v.errors_.empty()) Throw(v.errors_);
+}
+
+std::string ToTomlString(VisitFn root, const std::string& header) {
+  Writer w;
+  root(w);
+  std::string out;
+  if (!header.empty()) out = header + (header.back() == '\n' ? "" : "\n");
+  return out + w.out_.str();
+}
+
+std::vector<FlatField> Flatten(VisitFn root) {
+  Flattener f;
+  root(f);
+  return f.out_;
+}
+
+void WriteFileAtomic(const std::string& path, const std::string& content) {
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw ConfigError(path + ": cannot write file");
+    out << content;
+    out.flush();
+    if (!out) {
+      std::remove(tmp.c_str());
+      throw ConfigError(path + ": write failed");
+    }
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw ConfigError(path + ": cannot rename temporary file into place");
+  }
+}
+
+}  // namespace tiltsitter

@@ -1,0 +1,152 @@
+// Force model checks against independent computations.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "tiltsitter/math/rotation.h"
+#include "tiltsitter/model/aero.h"
+
+namespace tiltsitter {
+namespace {
+
+constexpr double kHoverThrust = 2.4;  // N per rotor, about m g / 2
+
+Wrench Mirror(const Wrench& w) {
+  // Reflection y -> -y: forces (polar) flip y; torques (axial) flip x and z.
+  Wrench m;
+  m.force_B = Vector3d(w.force_B.x(), -w.force_B.y(), w.force_B.z());
+  m.torque_B = Vector3d(-w.torque_B.x(), w.torque_B.y(), -w.torque_B.z());
+  return m;
+}
+
+TEST(Aero, MirrorSymmetry) {
+  Airframe a;
+  AeroModel m(a);
+  BodyState s;
+  s.q_WB = QuatFromEulerZXY({0.3, -0.7, 0.4});
+  s.v_W = Vector3d(5.0, -2.0, 1.0);
+  s.w_B = Vector3d(0.4, -0.3, 0.2);
+  const Vector3d wind_W(1.0, 2.0, -0.5);
+  const ActuatorVector u{0.3, -0.5, 2.0, 3.1, 0.4, -0.2};
+  const ActuatorVector ur{0.5, -0.3, 0.1, -0.4, 0, 0};
+  const Wrench w = m.Compute(s, u, ur, wind_W);
+  // Mirrored state: reflect the world in the plane y_B: conjugate the attitude by the reflection.
+  BodyState sm;
+  const Eigen::Matrix3d S = Eigen::Vector3d(1, -1, 1).asDiagonal();
+  const Eigen::Matrix3d R = S * s.q_WB.toRotationMatrix() * S;
+  sm.q_WB = Quaterniond(R);
+  sm.v_W = S * s.v_W;
+  sm.w_B = -(S * s.w_B);
+  const ActuatorVector um{u[1], u[0], u[3], u[2], u[5], u[4]};
+  const ActuatorVector urm{ur[1], ur[0], ur[3], ur[2], ur[5], ur[4]};
+  const Wrench wm = m.Compute(sm, um, urm, S * wind_W);
+  const Wrench expect = Mirror(w);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(wm.force_B[i], expect.force_B[i], 1e-12);
+    EXPECT_NEAR(wm.torque_B[i], expect.torque_B[i], 1e-12);
+  }
+}
+
+TEST(Aero, SymmetricHoverHasNoMomentAndNoSideForce) {
+  Airframe a;
+  AeroModel m(a);
+  const Wrench w = m.Compute(BodyState{}, {0, 0, kHoverThrust, kHoverThrust, 0, 0}, {}, Vector3d::Zero());
+  EXPECT_NEAR(w.torque_B.norm(), 0.0, 1e-12);
+  EXPECT_NEAR(w.force_B.x(), 0.0, 1e-12);
+  EXPECT_NEAR(w.force_B.y(), 0.0, 1e-12);
+  EXPECT_LT(w.force_B.z(), -2 * kHoverThrust * 0.95);  // wash drag on the wing is small
+}
+
+// Paper, rotor-moment equation: M = [b TL cos dL - b TR cos dR, l TL sin dL + l TR sin dR, -b TL sin dL + b TR sin dR].
+Vector3d PaperRotorMoment(const Airframe& a, const ActuatorVector& u) {
+  const double b = a.rotor.arm_y, l = a.rotor.arm_z;
+  return Vector3d(b * u[2] * std::cos(u[0]) - b * u[3] * std::cos(u[1]),
+                  l * u[2] * std::sin(u[0]) + l * u[3] * std::sin(u[1]),
+                  -b * u[2] * std::sin(u[0]) + b * u[3] * std::sin(u[1]));
+}
+
+TEST(Aero, RotorEffectivenessEqualsPaperDerivative) {
+  Airframe a;
+  AeroModel m(a);
+  ForceOptions rotor_only{false, false, false, false};
+  const ActuatorVector u{0.2, -0.35, 2.3, 2.6, 0, 0};
+  constexpr double kH = 1e-6;  // central differences: truncation ~h^2, far below 1 %
+  for (int i = 0; i < 4; ++i) {
+    ActuatorVector up = u, um = u;
+    up[i] += kH;
+    um[i] -= kH;
+    const Vector3d fd = (m.Compute(BodyState{}, up, {}, Vector3d::Zero(), rotor_only).torque_B -
+                         m.Compute(BodyState{}, um, {}, Vector3d::Zero(), rotor_only).torque_B) / (2 * kH);
+    // Analytic derivative of the paper's equation.
+    Vector3d an;
+    const int k = i % 2;
+    const double T = u[2 + k], d = u[k], sgn = k == 0 ? 1.0 : -1.0;
+    const double b = a.rotor.arm_y, l = a.rotor.arm_z;
+    if (i < 2) {
+      an = Vector3d(-sgn * b * T * std::sin(d), l * T * std::cos(d), -sgn * b * T * std::cos(d));
+    } else {
+      an = Vector3d(sgn * b * std::cos(d), l * std::sin(d), -sgn * b * std::sin(d));
+    }
+    for (int r = 0; r < 3; ++r) {
+      EXPECT_NEAR(fd[r], an[r], 0.01 * an.norm()) << "actuator " << i << " row " << r;
+    }
+  }
+  // And the moment itself equals the paper's equation.
+  const Vector3d M = m.Compute(BodyState{}, u, {}, Vector3d::Zero(), rotor_only).torque_B;
+  EXPECT_NEAR((M - PaperRotorMoment(a, u)).norm(), 0.0, 1e-12);
+}
+
+TEST(Aero, InducedVelocityMomentumTheory) {
+  const double rho = 1.225, A = 0.0127, T = 2.4;
+  const double vh = std::sqrt(T / (2 * rho * A));
+  EXPECT_NEAR(InducedVelocity(T, rho, A, 0, 0), vh, 1e-9);
+  // Axial climb: v = -V/2 + sqrt(V^2/4 + vh^2).
+  const double V = 3.0;
+  EXPECT_NEAR(InducedVelocity(T, rho, A, V, 0), -V / 2 + std::sqrt(V * V / 4 + vh * vh), 1e-9);
+  // Fast edgewise flight: v -> vh^2 / V.
+  EXPECT_NEAR(InducedVelocity(T, rho, A, 0, 40.0), vh * vh / 40.0, 0.01 * vh * vh / 40.0);
+  // Vortex ring state: induced velocity rises above hover in slow descent.
+  EXPECT_GT(InducedVelocity(T, rho, A, -0.5 * vh, 0), vh);
+}
+
+TEST(Aero, SectionFullEnvelope) {
+  AeroParams p;
+  const double a = 3.66, ar = 3.5;
+  // Attached flow: linear lift; flat plate at 90 deg: no lift, drag cd_max; 180 deg: no lift.
+  EXPECT_NEAR(Section(p, a, ar, 0.02, 0, 0.17).cl, a * 0.02, 0.02 * a * 0.02);
+  // The attached branch keeps a weight of ~1e-7 at 90 deg (rational blend), hence 1e-5.
+  EXPECT_NEAR(Section(p, a, ar, kPi / 2, 0, 0.17).cl, 0.0, 1e-5);
+  EXPECT_NEAR(Section(p, a, ar, kPi / 2, 0, 0.17).cd, p.cd0 + p.cd_max, 1e-6);
+  EXPECT_NEAR(Section(p, a, ar, kPi, 0, 0.17).cl, 0.0, 1e-5);
+  // Symmetric airfoil: cl odd, cd even in alpha over the whole range.
+  for (double al = -3.1; al < 3.1; al += 0.05) {
+    const auto c1 = Section(p, a, ar, al, 0, 0.17), c2 = Section(p, a, ar, -al, 0, 0.17);
+    EXPECT_NEAR(c1.cl, -c2.cl, 1e-12);
+    EXPECT_NEAR(c1.cd, c2.cd, 1e-12);
+    EXPECT_GT(c1.cd, 0.0);
+  }
+  // Stall: lift beyond the stall angle drops below the linear value.
+  EXPECT_LT(Section(p, a, ar, 0.5, 0, 0.17).cl, 0.6 * a * 0.5);
+  // The flap works in forward flow and loses most of its effect in reversed flow.
+  const double fwd = Section(p, a, ar, 0, 0.1, 0.17).cl - Section(p, a, ar, 0, 0, 0.17).cl;
+  const double rev = Section(p, a, ar, kPi, 0.1, 0.17).cl - Section(p, a, ar, kPi, 0, 0.17).cl;
+  EXPECT_GT(std::abs(fwd), 3 * std::abs(rev));
+}
+
+TEST(Aero, FlapThinAirfoil) {
+  // 25 % flap: tau = 1 - (theta - sin theta)/pi with cos theta = -0.5.
+  EXPECT_NEAR(FlapTau(0.25), 1 - (2 * kPi / 3 - std::sqrt(3) / 2) / kPi, 1e-12);
+  EXPECT_NEAR(FlapTau(0.25), 0.609, 1e-3);
+}
+
+TEST(Aero, AdvanceRatioReducesThrust) {
+  Airframe a;
+  AeroModel m(a);
+  EXPECT_DOUBLE_EQ(m.RotorThrust(3.0, 0.0), 3.0);
+  EXPECT_LT(m.RotorThrust(3.0, 10.0), 3.0);
+  EXPECT_GT(m.RotorThrust(3.0, 10.0), 0.0);
+  EXPECT_LT(m.RotorThrust(3.0, 20.0), m.RotorThrust(3.0, 10.0));
+}
+
+}  // namespace
+}  // namespace tiltsitter

@@ -1,0 +1,135 @@
+// Airframe parameters: embedded defaults, the shipped TOML file, and input validation.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+
+#include "tiltsitter/model/airframe.h"
+#include "tiltsitter/model/config_io.h"
+#include "tiltsitter/sim/simulator.h"
+
+namespace tiltsitter {
+namespace {
+
+const std::string kAirframeFile = std::string(TILTSITTER_SOURCE_DIR) + "/experiments/airframes/tre_tailsitter.toml";
+
+TEST(Params, DefaultsAreValid) {
+  SimConfig c;
+  EXPECT_NO_THROW(Validate(c));
+}
+
+TEST(Params, EveryFieldHasUnitAndSource) {
+  SimConfig c;
+  for (const auto& f : FlattenParams(c)) {
+    EXPECT_FALSE(f.unit.empty()) << f.path;
+    EXPECT_TRUE(f.source == "paper" || f.source == "airframe" || f.source == "estimate" || f.source == "fit" ||
+                f.source == "convention")
+        << f.path << " source " << f.source;
+  }
+}
+
+TEST(Params, ShippedAirframeFileEqualsEmbeddedDefaults) {
+  // The file must state every field (not rely on defaults) and agree with them.
+  const std::string text = ReadTextFile(kAirframeFile);
+  SimConfig defaults;
+  SimConfig loaded;
+  LoadToml(text, kAirframeFile, loaded);
+  const auto a = FlattenParams(defaults);
+  const auto b = FlattenParams(loaded);
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a[i].path, b[i].path);
+    if (std::isnan(a[i].value)) {
+      EXPECT_EQ(a[i].text, b[i].text) << a[i].path;
+    } else {
+      // Degrees round-trip through one multiplication: 1e-12 relative covers it.
+      EXPECT_NEAR(a[i].value, b[i].value, 1e-12 * std::max(1.0, std::abs(a[i].value))) << a[i].path;
+    }
+  }
+  // And every key of the embedded defaults appears in the file text.
+  for (const auto& f : a) {
+    const std::string key = f.path.substr(f.path.rfind('.') + 1);
+    EXPECT_NE(text.find("\n" + key + " "), std::string::npos) << "missing in file: " << f.path;
+  }
+}
+
+TEST(Params, InertiaMatchesComponentBreakdown) {
+  Airframe a;
+  const InertiaBreakdown b = InertiaFromComponents(a);
+  EXPECT_NEAR(b.mass, a.mass.mass, 1e-12);
+  EXPECT_NEAR(b.cg_B.norm(), 0.0, 1e-3);  // the battery position balances the CG
+  // Defaults are the breakdown rounded to 3 significant digits.
+  EXPECT_NEAR(a.mass.ixx, b.diag.x(), 0.01 * b.diag.x());
+  EXPECT_NEAR(a.mass.iyy, b.diag.y(), 0.01 * b.diag.y());
+  EXPECT_NEAR(a.mass.izz, b.diag.z(), 0.01 * b.diag.z());
+  // A thin wing: the normal axis carries (almost) the sum of the other two.
+  EXPECT_NEAR(a.mass.ixx, a.mass.iyy + a.mass.izz, 0.05 * a.mass.ixx);
+}
+
+std::string LoadError(const std::string& toml) {
+  SimConfig c;
+  try {
+    LoadToml(toml, "test.toml", c);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Params, PartialOverride) {
+  SimConfig c;
+  LoadToml("[mass]\nmass = 0.4561\n[actuators]\nmax_tilt_deg = 45\n", "x.toml", c);
+  EXPECT_DOUBLE_EQ(c.airframe.mass.mass, 0.4561);
+  EXPECT_DOUBLE_EQ(c.airframe.actuators.max_tilt, 45 * kDegToRad);
+  EXPECT_DOUBLE_EQ(c.airframe.mass.ixx, MassParams{}.ixx);  // untouched
+}
+
+TEST(Params, ErrorsNameFileKeyValueRule) {
+  std::string e = LoadError("[mass]\nmass = -1\n");
+  EXPECT_NE(e.find("test.toml"), std::string::npos) << e;
+  EXPECT_NE(e.find("mass.mass"), std::string::npos) << e;
+  EXPECT_NE(e.find("-1"), std::string::npos) << e;
+  EXPECT_NE(e.find("must be > 0"), std::string::npos) << e;
+
+  e = LoadError("[mass]\nmas = 1\n");
+  EXPECT_NE(e.find("mass.mas: unknown key"), std::string::npos) << e;
+  e = LoadError("[masss]\nmass = 1\n");
+  EXPECT_NE(e.find("unknown section [masss]"), std::string::npos) << e;
+  e = LoadError("[mass]\nmass = \"heavy\"\n");
+  EXPECT_NE(e.find("must be a number"), std::string::npos) << e;
+  e = LoadError("[mass]\nmass = nan\n");
+  EXPECT_NE(e.find("NaN"), std::string::npos) << e;
+  e = LoadError("[mass]\nmass = inf\n");
+  EXPECT_NE(e.find("finite"), std::string::npos) << e;
+  e = LoadError("[wing]\nstrips_per_half = 2.5\n");
+  EXPECT_NE(e.find("must be an integer"), std::string::npos) << e;
+  e = LoadError("[actuators]\nmax_tilt_deg = 120\n");
+  EXPECT_NE(e.find("actuators.max_tilt_deg = 120"), std::string::npos) << e;
+  e = LoadError("[mass]\nixx = 0.001\niyy = 0.002\nizz = 0.01\n");
+  EXPECT_NE(e.find("triangle inequality"), std::string::npos) << e;
+  e = LoadError("[mass\nmass = 1\n");
+  EXPECT_NE(e.find("TOML syntax error"), std::string::npos) << e;
+  EXPECT_NE(e.find("test.toml:1"), std::string::npos) << e;
+  e = LoadError("[wind]\npreset = \"hurricane\"\n");
+  EXPECT_NE(e.find("wind.preset"), std::string::npos) << e;
+}
+
+TEST(Params, FailedLoadLeavesTargetUnchanged) {
+  SimConfig c;
+  EXPECT_THROW(LoadToml("[mass]\nmass = 0.3\nixx = -1\n", "t.toml", c), ConfigError);
+  EXPECT_DOUBLE_EQ(c.airframe.mass.mass, MassParams{}.mass);
+}
+
+TEST(Params, WriteThenLoadRoundTrips) {
+  SimConfig c;
+  c.airframe.mass.mass = 0.5123456789012345;
+  c.airframe.actuators.max_elevon = 0.7;
+  const std::string text = ToToml(c);
+  SimConfig d;
+  LoadToml(text, "roundtrip.toml", d);
+  EXPECT_EQ(d.airframe.mass.mass, c.airframe.mass.mass);  // shortest round-trip text: exact
+  EXPECT_NEAR(d.airframe.actuators.max_elevon, 0.7, 1e-15);
+}
+
+}  // namespace
+}  // namespace tiltsitter

@@ -1,0 +1,103 @@
+"""The command line: real runs, outputs and errors."""
+import csv
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import tiltsitter
+from tiltsitter import cli
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "tiltsitter", *args], capture_output=True, text=True)
+
+
+def test_fly_writes_log_and_summary(tmp_path):
+    out = tmp_path / "fly"
+    r = run("fly", "--duration", "1.0", "--out", str(out), "--seed", "3")
+    assert r.returncode == 0, r.stderr
+    rows = list(csv.DictReader(open(out / "log.csv")))
+    assert len(rows) == 100
+    assert all(math.isfinite(float(rows[-1][k])) for k in ("p_W_x", "p_W_z", "pitch", "act_thrust_L"))
+    s = json.loads((out / "summary.json").read_text())
+    assert s["seed"] == 3 and s["wind"] == "paper_outdoor"
+
+
+def test_fly_same_seed_same_log(tmp_path):
+    a, b = tmp_path / "a", tmp_path / "b"
+    assert run("fly", "--duration", "0.5", "--out", str(a)).returncode == 0
+    assert run("fly", "--duration", "0.5", "--out", str(b)).returncode == 0
+    assert (a / "log.csv").read_bytes() == (b / "log.csv").read_bytes()
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["fly", "--seed", "-1"], "--seed"),
+    (["fly", "--duration", "abc"], "--duration"),
+    (["fly", "--wind", "tornado"], "--wind"),
+    (["fly", "--params", "/nonexistent.toml"], "no such file"),
+    (["effectiveness", "--pitch-deg", "500"], "--pitch-deg"),
+    (["effectiveness", "--airspeed", "nan"], "--airspeed"),
+])
+def test_bad_flags_exit_nonzero(args, needle, tmp_path):
+    r = run(*args, *(["--out", str(tmp_path / "o")] if args[0] == "fly" else []))
+    assert r.returncode != 0
+    assert needle in r.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_bad_params_file_names_file_key_value_rule(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[mass]\nmass = -0.2\n")
+    out = tmp_path / "o"
+    r = run("fly", "--params", str(bad), "--out", str(out))
+    assert r.returncode == 1
+    assert "bad.toml" in r.stderr and "mass.mass" in r.stderr and "-0.2" in r.stderr and "> 0" in r.stderr
+    assert not out.exists()
+    bad.write_text("[rotor]\nbogus = 1\n")
+    r = run("effectiveness", "--params", str(bad))
+    assert r.returncode == 1 and "rotor.bogus: unknown key" in r.stderr
+
+
+def test_partial_params_override_changes_flight(tmp_path):
+    heavy = tmp_path / "heavy.toml"
+    heavy.write_text("[mass]\nmass = 0.6\n")
+    cfg = tiltsitter.load_config(heavy)
+    G, thrust = tiltsitter.effectiveness(cfg)
+    G0, thrust0 = tiltsitter.effectiveness(tiltsitter.SimConfig())
+    assert thrust > thrust0 * 1.15
+
+
+def test_effectiveness_prints_targets():
+    r = run("effectiveness")
+    assert r.returncode == 0, r.stderr
+    assert "target" in r.stdout and "tilt_L -> q" in r.stdout
+    r = run("effectiveness", "--airspeed", "16", "--pitch-deg", "-80")
+    assert r.returncode == 0 and "G_E25" in r.stdout
+
+
+def test_windtunnel_outputs(tmp_path):
+    out = tmp_path / "wt"
+    r = run("windtunnel", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    rows = list(csv.DictReader(open(out / "windtunnel.csv")))
+    assert len(rows) == 2 * 4 * 7
+    assert (out / "windtunnel.png").stat().st_size > 10000
+
+
+def test_airframe_roundtrip(tmp_path):
+    p = tmp_path / "af.toml"
+    assert run("airframe", "--write", str(p)).returncode == 0
+    cfg = tiltsitter.load_config(p)
+    assert cfg.mass == tiltsitter.SimConfig().mass
+
+
+def test_step_rejects_bad_actions():
+    sim = tiltsitter.Simulator(tiltsitter.SimConfig())
+    with pytest.raises(ValueError, match="shape"):
+        sim.step(np.zeros(5))
+    with pytest.raises(ValueError, match="thrust_L"):
+        sim.step(np.array([0, 0, np.nan, 0, 0, 0.0]))
