@@ -16,8 +16,10 @@ static void BM_BareBulletStep(benchmark::State& state) {
   btDiscreteDynamicsWorld world(&dispatcher, &broadphase, &solver, &config);
   world.setGravity(btVector3(0, 0, 0));
   btBoxShape box(btVector3(0.01, 0.25, 0.08));
-  btStaticPlaneShape plane(btVector3(0, 0, -1), 0);
-  btRigidBody ground(0, nullptr, &plane);
+  btBoxShape slab(btVector3(1e4, 1e4, 1.0));  // same ground as the simulator
+  btRigidBody::btRigidBodyConstructionInfo gi(0, nullptr, &slab);
+  gi.m_startWorldTransform.setOrigin(btVector3(0, 0, 1.0));
+  btRigidBody ground(gi);
   world.addRigidBody(&ground);
   btDefaultMotionState ms(btTransform(btQuaternion::getIdentity(), btVector3(0, 0, -10)));
   btRigidBody body(0.489, &ms, &box, btVector3(0.0095, 0.0021, 0.0075));

@@ -77,12 +77,14 @@ SectionCoefficients SectionFast(const SectionConstants& k, double ca, double sa,
   }
   constexpr double kTiny = 1e-12;
   const double one_p = 1 + cae, one_m = 1 - cae;
+  const double inv_p = one_p < kTiny ? 0.0 : 1.0 / one_p;
+  const double inv_m = one_m < kTiny ? 0.0 : 1.0 / one_m;
   // Forward attached branch.
-  const double wf = one_p < kTiny ? 0.0 : BlendWeight(one_m / one_p, k.inv_stall_t2, k.half_exponent);
-  const double cl_f = one_p < kTiny ? 0.0 : k.a * 2 * sae / one_p;
+  const double wf = one_p < kTiny ? 0.0 : BlendWeight(one_m * inv_p, k.inv_stall_t2, k.half_exponent);
+  const double cl_f = k.a * 2 * sae * inv_p;
   // Reversed attached branch (trailing edge first), angle from the reversed chord.
-  const double wr = one_m < kTiny ? 0.0 : (1 - wf) * BlendWeight(one_p / one_m, k.inv_rev_stall_t2, k.half_exponent);
-  const double cl_r = one_m < kTiny ? 0.0 : -k.rev_lift * k.a * 2 * sae / one_m;
+  const double wr = one_m < kTiny ? 0.0 : (1 - wf) * BlendWeight(one_p * inv_m, k.inv_rev_stall_t2, k.half_exponent);
+  const double cl_r = -k.rev_lift * k.a * 2 * sae * inv_m;
   // Flat-plate branch.
   const double wp = 1 - wf - wr;
   const double cl_p = k.cd_max * sae * cae;
@@ -183,7 +185,7 @@ Wrench AeroModel::Compute(const BodyState& body, const ActuatorVector& act, cons
 
   Wrench rotors, wing;
   struct Wash {
-    double y = 0, radius = 0, speed = 0, speed_at_wing = 0, immersion = 0;
+    double y = 0, radius = 0, speed = 0, speed_at_wing = 0, immersion = 0, perp2 = 0;
     Vector3d dir_B = Vector3d::Zero(), hub_B = Vector3d::Zero();  // wash direction (-axis), disk centre
   };
   std::array<Wash, 2> wash{};
@@ -237,7 +239,8 @@ Wrench AeroModel::Compute(const BodyState& body, const ActuatorVector& act, cons
       const double v_in = std::max(0.0, v_ax);
       wk.radius = R * std::sqrt((v_in + vi) / (v_in + v_s)) * a_.aero.wash_span_factor;
       const double dist = (rel - rel.dot(wk.dir_B) * wk.dir_B).norm();
-      wk.immersion = std::max(0.0, 1.0 - (dist / wk.radius) * (dist / wk.radius));
+      wk.perp2 = dist * dist;
+      wk.immersion = std::max(0.0, 1.0 - wk.perp2 / (wk.radius * wk.radius));
       wk.speed_at_wing = v_s;
     }
     if (diag) {
@@ -287,7 +290,11 @@ Wrench AeroModel::Compute(const BodyState& body, const ActuatorVector& act, cons
           const double ov = std::max(0.0, std::min(y1, wk.y + wk.radius) - std::max(y0, wk.y - wk.radius));
           if (ov <= 0) continue;
           const double f_span_frac = ov / s.width;
-          const double g = wk.immersion, v_s = wk.speed_at_wing, Rs = wk.radius;
+          // Round slipstream: the wash fades towards its edge, spanwise and off the chord plane.
+          const double dy = s.y - wk.y;
+          const double g = std::max(0.0, 1.0 - (wk.perp2 + dy * dy) / (wk.radius * wk.radius));
+          if (g <= 0) continue;
+          const double v_s = wk.speed_at_wing, Rs = wk.radius;
           const Vector3d uw = u + g * v_s * wk.dir_B;
           double aw, qw;
           auto [fw, mw] = strip_force(uw, aw, qw);

@@ -18,7 +18,10 @@ struct BulletWorld::Impl {
   btSequentialImpulseConstraintSolver solver;
   btDiscreteDynamicsWorld world{&dispatcher, &broadphase, &solver, &config};
   btConvexHullShape hull;
-  btStaticPlaneShape plane{btVector3(0, 0, -1), 0};  // solid below z_W = 0 (NED: z down)
+  // Ground: a large static slab whose top face is z_W = 0 (NED: z down). A
+  // finite box, unlike btStaticPlaneShape, lets the broadphase skip the ground
+  // entirely while the aircraft flies.
+  btBoxShape plane{btVector3(1e4, 1e4, 1.0)};
   std::unique_ptr<btRigidBody> body;
   std::unique_ptr<btRigidBody> ground;
   btDefaultMotionState motion;
@@ -62,7 +65,9 @@ BulletWorld::BulletWorld(const Airframe& a, const WorldParams& p) : impl_(std::m
   I.world.addRigidBody(I.body.get());
 
   if (p.ground) {
+    I.plane.setMargin(0.0);
     btRigidBody::btRigidBodyConstructionInfo g(0, nullptr, &I.plane);
+    g.m_startWorldTransform.setOrigin(btVector3(0, 0, 1.0));
     g.m_friction = p.ground_friction;
     g.m_restitution = p.restitution;
     I.ground = std::make_unique<btRigidBody>(g);

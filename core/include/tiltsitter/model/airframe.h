@@ -83,10 +83,10 @@ struct AeroParams {
   double reversed_stall_angle = 6.0 * kDegToRad;  // rad, stall in reversed flow (sharp edge first)
   double reversed_lift_factor = 0.6;  // -, lift slope in reversed flow / forward slope
   double oswald = 0.85;         // -, span efficiency for induced drag
-  double flap_efficiency = 1.1; // -, fraction of the thin-airfoil flap effectiveness realised
+  double flap_efficiency = 0.5; // -, fraction of the thin-airfoil flap effectiveness realised
   double reversed_flap_factor = 0.15;  // -, flap effectiveness left in reversed flow
-  double wash_span_factor = 1.3;  // -, scales the slipstream width that washes the wing
-  double jet_turning = 0.6;     // -, fraction of the slipstream momentum the wing can turn to its chord
+  double wash_span_factor = 1.2;  // -, scales the slipstream width that washes the wing
+  double jet_turning = 0.95;    // -, fraction of the slipstream momentum the wing can turn to its chord
   void Visit(ParamVisitor& v);
 };
 
