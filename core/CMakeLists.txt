@@ -1,4 +1,5 @@
 add_library(tiltsitter_core STATIC
+  src/math/rng.cc
   src/model/params.cc
   src/model/config_io.cc
   src/model/airframe.cc

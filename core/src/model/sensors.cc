@@ -10,10 +10,6 @@
 namespace tiltsitter {
 namespace {
 
-// RngStream has no entry for the AHRS; a distinct id keeps its draws apart
-// from every enumerated stream ("AHRS" in ASCII).
-constexpr std::uint64_t kAhrsStream = 0x41485253;
-
 // Small rotation by the rotation vector theta (rad): normalised (1, theta / 2),
 // whose angle 2 atan(|theta| / 2) equals |theta| to third order (1e-8 rad at
 // 0.005 rad) at a fraction of the cost of sin/cos; exactly identity for theta = 0.
@@ -49,99 +45,12 @@ void VisitImuChannel(ParamVisitor& v, std::string_view section, std::string_view
 
 }  // namespace
 
-// Ziggurat of Marsaglia & Tsang (2000) for f(x) = exp(-x^2 / 2), x >= 0:
-// kLayers strips of equal area, strip 0 being the base rectangle plus the tail.
-struct Sensors::Ziggurat {
-  static constexpr int kLayers = 128;
-  static constexpr double kR = 3.442619855899;          // start of the tail
-  static constexpr double kArea = 9.91256303526217e-3;  // area of each strip
-  double x[kLayers + 1];  // strip i spans [0, x[i]] horizontally; x[0] = base width, x[1] = kR
-  double f[kLayers + 1];  // f(x[i])
-  double ratio[kLayers];  // x[i + 1] / x[i]: below it a point is under the curve for sure
-
-  Ziggurat() {
-    x[0] = kArea / std::exp(-0.5 * kR * kR);
-    x[1] = kR;
-    for (int i = 1; i < kLayers - 1; ++i) {
-      x[i + 1] = std::sqrt(-2.0 * std::log(std::exp(-0.5 * x[i] * x[i]) + kArea / x[i]));
-    }
-    x[kLayers] = 0.0;
-    for (int i = 0; i <= kLayers; ++i) f[i] = std::exp(-0.5 * x[i] * x[i]);
-    for (int i = 0; i < kLayers; ++i) ratio[i] = x[i + 1] / x[i];
-  }
-};
-
-void Sensors::NormalSource::Seed(std::uint64_t seed, std::uint64_t stream) {
-  Rng rng(seed, stream);
-  for (std::uint64_t& word : s_) word = rng.engine()();
-  if ((s_[0] | s_[1] | s_[2] | s_[3]) == 0) s_[0] = 1;  // the all-zero state is a fixed point
-  // Function-local static: built on first use, safe even during static initialisation.
-  static const Ziggurat tables;
-  z_ = &tables;
-}
-
-// xoshiro256++ (Blackman & Vigna 2018): period 2^256 - 1, passes BigCrush.
-inline std::uint64_t Sensors::NormalSource::Next() {
-  const auto rotl = [](std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); };
-  const std::uint64_t result = rotl(s_[0] + s_[3], 23) + s_[0];
-  const std::uint64_t t = s_[1] << 17;
-  s_[2] ^= s_[0];
-  s_[3] ^= s_[1];
-  s_[1] ^= s_[2];
-  s_[0] ^= s_[3];
-  s_[2] ^= t;
-  s_[3] = rotl(s_[3], 45);
-  return result;
-}
-
-double Sensors::NormalSource::Uniform53() {
-  return (static_cast<double>(Next() >> 11) + 1.0) * 0x1.0p-53;
-}
-
-// Fast path, inlined into the samplers: one engine output and one comparison for ~97% of draws.
-inline double Sensors::NormalSource::Draw() {
-  const Ziggurat& z = *z_;
-  // 7 low bits pick the strip, the next the sign, the top 53 the position in the strip.
-  const std::uint64_t bits = Next();
-  const int i = static_cast<int>(bits & (Ziggurat::kLayers - 1));
-  const double u = static_cast<double>(bits >> 11) * 0x1.0p-53;
-  // Arithmetic sign: a branch on a random bit would mispredict half the time.
-  const double sign = 1.0 - 2.0 * static_cast<double>((bits >> 7) & 1u);
-  if (u < z.ratio[i]) [[likely]] return sign * (u * z.x[i]);
-  return DrawSlow(i, sign * (u * z.x[i]));
-}
-
-double Sensors::NormalSource::DrawSlow(int i, double x) {
-  const Ziggurat& z = *z_;
-  for (;;) {
-    if (i == 0) {
-      // Tail beyond kR (Marsaglia 1964).
-      double a, b;
-      do {
-        a = -std::log(Uniform53()) / Ziggurat::kR;
-        b = -std::log(Uniform53());
-      } while (b + b < a * a);
-      return x < 0.0 ? -(Ziggurat::kR + a) : Ziggurat::kR + a;
-    }
-    // Between the strip's inner rectangle and the curve: accept under f.
-    const double y = z.f[i] + Uniform53() * (z.f[i + 1] - z.f[i]);
-    if (y < std::exp(-0.5 * x * x)) return x;
-    // Rejected: a fresh draw, from any strip.
-    const std::uint64_t bits = Next();
-    i = static_cast<int>(bits & (Ziggurat::kLayers - 1));
-    const double u = static_cast<double>(bits >> 11) * 0x1.0p-53;
-    const double sign = 1.0 - 2.0 * static_cast<double>((bits >> 7) & 1u);
-    x = sign * (u * z.x[i]);
-    if (u < z.ratio[i]) return x;
-  }
-}
-
 // Draws in sequence: the evaluation order of constructor arguments is
 // unspecified, and the sequence must be the same with every compiler.
-Vector3d Sensors::Normal3(NormalSource& rng) {
-  const double x = rng.Draw();
-  const double y = rng.Draw();
-  const double z = rng.Draw();
+Vector3d Sensors::Normal3(FastRng& rng) {
+  const double x = rng.Normal();
+  const double y = rng.Normal();
+  const double z = rng.Normal();
   return Vector3d(x, y, z);
 }
 
@@ -301,12 +210,12 @@ void Sensors::Reset(const SensorParams& params, std::uint64_t seed) {
   params_ = checked;
   m_ = Measurements{};
 
-  gyro_rng_.Seed(seed, static_cast<std::uint64_t>(RngStream::kGyro));
-  accel_rng_.Seed(seed, static_cast<std::uint64_t>(RngStream::kAccel));
-  ahrs_rng_.Seed(seed, kAhrsStream);
-  pitot_rng_.Seed(seed, static_cast<std::uint64_t>(RngStream::kPitot));
-  gps_rng_.Seed(seed, static_cast<std::uint64_t>(RngStream::kGps));
-  lidar_rng_.Seed(seed, static_cast<std::uint64_t>(RngStream::kLidar));
+  gyro_rng_.Seed(seed, RngStream::kGyro);
+  accel_rng_.Seed(seed, RngStream::kAccel);
+  ahrs_rng_.Seed(seed, RngStream::kAhrs);
+  pitot_rng_.Seed(seed, RngStream::kPitot);
+  gps_rng_.Seed(seed, RngStream::kGps);
+  lidar_rng_.Seed(seed, RngStream::kLidar);
 
   gyro_clock_.Reset(params_.gyro.rate);
   accel_clock_.Reset(params_.accel.rate);
@@ -319,7 +228,7 @@ void Sensors::Reset(const SensorParams& params, std::uint64_t seed) {
   gyro_bias_B_ = params_.gyro.bias_sigma * Normal3(gyro_rng_);
   accel_bias_B_ = params_.accel.bias_sigma * Normal3(accel_rng_);
   ahrs_bias_B_ = params_.ahrs.bias_sigma * Normal3(ahrs_rng_);
-  pitot_offset_ = params_.pitot.pressure_offset_sigma * pitot_rng_.Draw();
+  pitot_offset_ = params_.pitot.pressure_offset_sigma * pitot_rng_.Normal();
   gyro_walk_B_.setZero();
   accel_walk_B_.setZero();
   gyro_walk_step_ = params_.gyro.bias_random_walk * std::sqrt(gyro_clock_.period());
@@ -367,8 +276,8 @@ void Sensors::SampleAttitude(const SensorTruth& truth) {
 
 void Sensors::SamplePitot(const SensorTruth& truth) {
   const PitotParams& p = params_.pitot;
-  const double pressure_noise = p.pressure_noise * pitot_rng_.Draw();
-  const double speed_noise = p.noise_sigma * pitot_rng_.Draw();
+  const double pressure_noise = p.pressure_noise * pitot_rng_.Normal();
+  const double speed_noise = p.noise_sigma * pitot_rng_.Normal();
   const double speed = std::max(0.0, -truth.v_air_B.z());
   // Pressure error -> speed: sqrt(V^2 + 2 dp / rho); the sensor cannot read a negative pressure.
   const double v2 = speed * speed + 2.0 * (pitot_offset_ + pressure_noise) / p.air_density;
@@ -414,7 +323,7 @@ void Sensors::PublishGpsFixes(double t) {
 
 void Sensors::SampleLidar(const SensorTruth& truth) {
   const LidarParams& p = params_.lidar;
-  const double n = lidar_rng_.Draw();
+  const double n = lidar_rng_.Normal();
   const Quaterniond& q = truth.body.q_WB;
   const double cos_down = 1.0 - 2.0 * (q.x() * q.x() + q.y() * q.y());
   const double range = LidarRangeTruth(truth.body, p.offset_z);

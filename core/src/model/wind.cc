@@ -1,7 +1,6 @@
 #include "tiltsitter/model/wind.h"
 
 #include <algorithm>
-#include <bit>
 #include <cassert>
 #include <cmath>
 
@@ -51,91 +50,7 @@ void Cholesky2(double p11, double p12, double p22, double& l11, double& l21, dou
   l22 = std::sqrt(std::max(0.0, p22 - l21 * l21));
 }
 
-// Ziggurat tables for the standard normal (Marsaglia & Tsang 2000): 256 layers
-// of equal area v under f(x) = exp(-x^2/2); layer 0 is the base strip plus the
-// tail beyond r. r and v solved for 256 layers (high precision, offline).
-constexpr int kZigLayers = 256;
-constexpr double kZigR = 3.6541528853610087716;   // start of the tail
-constexpr double kZigV = 0.0049286732339746553474;  // area of each layer
-
-struct ZigguratTables {
-  double x[kZigLayers + 1];  // layer edges, decreasing; x[0] = v / f(r) is the base strip width
-  double f[kZigLayers + 1];  // exp(-x^2/2) at the edges
-  ZigguratTables() {
-    x[0] = kZigV / std::exp(-0.5 * kZigR * kZigR);
-    x[1] = kZigR;
-    for (int i = 1; i < kZigLayers - 1; ++i) {
-      x[i + 1] = std::sqrt(-2.0 * std::log(std::exp(-0.5 * x[i] * x[i]) + kZigV / x[i]));
-    }
-    x[kZigLayers] = 0.0;
-    for (int i = 0; i <= kZigLayers; ++i) f[i] = std::exp(-0.5 * x[i] * x[i]);
-  }
-};
-const ZigguratTables& Ziggurat() {
-  static const ZigguratTables tables;
-  return tables;
-}
-
-std::uint64_t Rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
-
-// Applies the sign carried by bit 8 of `bits` without a branch (the sign is a coin flip).
-double WithSign(double x, std::uint64_t bits) {
-  return std::bit_cast<double>(std::bit_cast<std::uint64_t>(x) ^ ((bits & 0x100) << 55));
-}
-
 }  // namespace
-
-void WindField::FastRng::Seed(Rng& root) {
-  for (std::uint64_t& w : s_) w = root.engine()();
-  if ((s_[0] | s_[1] | s_[2] | s_[3]) == 0) s_[0] = 1;  // the all-zero state is a fixed point
-  zig_x_ = Ziggurat().x;
-  zig_f_ = Ziggurat().f;
-}
-
-std::uint64_t WindField::FastRng::Next() {
-  // xoshiro256++ (Blackman & Vigna): 4 words of state, period 2^256 - 1.
-  const std::uint64_t result = Rotl(s_[0] + s_[3], 23) + s_[0];
-  const std::uint64_t t = s_[1] << 17;
-  s_[2] ^= s_[0];
-  s_[3] ^= s_[1];
-  s_[1] ^= s_[2];
-  s_[0] ^= s_[3];
-  s_[2] ^= t;
-  s_[3] = Rotl(s_[3], 45);
-  return result;
-}
-
-double WindField::FastRng::Uniform() { return static_cast<double>(Next() >> 11) * 0x1.0p-53; }
-
-double WindField::FastRng::Normal() {
-  // One draw gives the layer (low 8 bits), the sign (bit 8) and the abscissa (top 53 bits).
-  const std::uint64_t bits = Next();
-  const int i = static_cast<int>(bits & 0xFF);
-  const double x = static_cast<double>(bits >> 11) * 0x1.0p-53 * zig_x_[i];
-  if (x < zig_x_[i + 1]) [[likely]] return WithSign(x, bits);  // inside the layer's core rectangle
-  return NormalSlow(bits);
-}
-
-double WindField::FastRng::NormalSlow(std::uint64_t bits) {
-  for (;;) {
-    const int i = static_cast<int>(bits & 0xFF);
-    const double x = static_cast<double>(bits >> 11) * 0x1.0p-53 * zig_x_[i];
-    if (x < zig_x_[i + 1]) return WithSign(x, bits);
-    if (i == 0) {
-      // Tail beyond r (Marsaglia 1964): exponential proposal, rejection.
-      double a, b;
-      do {
-        a = -std::log(1.0 - Uniform()) / kZigR;
-        b = -std::log(1.0 - Uniform());
-      } while (b + b < a * a);
-      return WithSign(kZigR + a, bits);
-    }
-    // Wedge between the layer's rectangle and the curve.
-    const double y = zig_f_[i] + Uniform() * (zig_f_[i + 1] - zig_f_[i]);
-    if (y < std::exp(-0.5 * x * x)) return WithSign(x, bits);
-    bits = Next();
-  }
-}
 
 void WindParams::Visit(ParamVisitor& v) {
   v.BeginSection("wind", "mean wind + Dryden turbulence (MIL-F-8785C low altitude) + 1-cosine gusts");

@@ -170,24 +170,6 @@ class Sensors {
   const Eigen::Vector3d& accel_bias_B() const { return accel_bias_B_; }
 
  private:
-  // Standard normal draws for one sensor: a xoshiro256++ generator seeded from
-  // Rng(seed, stream), read through a ziggurat. About 4x cheaper than
-  // Rng::Normal (mt19937_64 + std::normal_distribution), which matters at
-  // thousands of draws per simulated second; 32 bytes of state instead of 2.5 kB.
-  struct Ziggurat;  // tables shared by all instances, built once
-  class NormalSource {
-   public:
-    void Seed(std::uint64_t seed, std::uint64_t stream);
-    double Draw();  // N(0, 1)
-
-   private:
-    double DrawSlow(int strip, double x);  // rejection and tail of the ziggurat
-    std::uint64_t Next();
-    double Uniform53();  // in (0, 1]
-    std::uint64_t s_[4] = {1, 0, 0, 0};
-    const Ziggurat* z_ = nullptr;  // set by Seed: no static-init guard on the hot path
-  };
-
   // Sampling grid t0 + k / rate; robust to rounding in the caller's time.
   class SampleClock {
    public:
@@ -216,7 +198,7 @@ class Sensors {
     Eigen::Vector3d p_W, v_W;
   };
 
-  static Eigen::Vector3d Normal3(NormalSource& rng);  // three draws in a fixed order
+  static Eigen::Vector3d Normal3(FastRng& rng);  // three draws in a fixed order
   void SampleGyro(const SensorTruth& truth);
   void SampleAccel(const SensorTruth& truth);
   void SampleAttitude(const SensorTruth& truth);
@@ -228,7 +210,8 @@ class Sensors {
   SensorParams params_;
   Measurements m_;
 
-  NormalSource gyro_rng_, accel_rng_, ahrs_rng_, pitot_rng_, gps_rng_, lidar_rng_;
+  // One generator per sensor, each seeded from Rng(seed, its RngStream).
+  FastRng gyro_rng_, accel_rng_, ahrs_rng_, pitot_rng_, gps_rng_, lidar_rng_;
   SampleClock gyro_clock_, accel_clock_, ahrs_clock_, pitot_clock_, gps_clock_, lidar_clock_;
 
   Eigen::Vector3d gyro_bias_B_ = Eigen::Vector3d::Zero();   // rad/s, constant part

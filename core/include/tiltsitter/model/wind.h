@@ -83,25 +83,6 @@ class WindField {
   const DrydenScales& scales() const { return scales_; }
 
  private:
-  // Generator of the per-step draws: xoshiro256++ with a ziggurat normal
-  // sampler, seeded from Rng(seed, RngStream::kWind). Rng::Normal()
-  // (mt19937_64 + std::normal_distribution) costs ~30 ns a draw, too slow for
-  // five draws per physics step.
-  class FastRng {
-   public:
-    void Seed(Rng& root);  // four state words from `root`
-    std::uint64_t Next();  // 64 random bits
-    double Uniform();      // U[0, 1)
-    double Normal();       // N(0, 1)
-
-   private:
-    double NormalSlow(std::uint64_t bits);  // rejection branch of Normal (~1% of draws)
-    std::uint64_t s_[4] = {1, 2, 3, 4};
-    // Shared static ziggurat tables (257 layer edges, 257 densities), fetched once at Seed.
-    const double* zig_x_ = nullptr;
-    const double* zig_f_ = nullptr;
-  };
-
   // Second-order Dryden filter (lateral or vertical): 2-state cascade driven by
   // unit white noise, output y = c1 x1 + c2 x2. Discrete: x <- e [1 0; dt 1] x + L n.
   struct SecondOrder {
