@@ -141,7 +141,7 @@ def cmd_windtunnel(args):
             w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
             w.writeheader()
             w.writerows(rows)
-        fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
+        fig, axes = plt.subplots(1, 2, figsize=(11, 5.2))
         colors = {0.0: "tab:blue", 0.3: "tab:orange", 0.5: "tab:green", 0.7: "tab:red"}
         for ax, key, title in ((axes[0], "pitch_moment_Nm", "Pitch moment"),
                                (axes[1], "roll_moment_Nm", "Roll moment (about the flow axis)")):
@@ -155,8 +155,9 @@ def cmd_windtunnel(args):
             ax.set_ylabel(f"{title.split(' (')[0]} [N m]")
             ax.set_title(f"{title}, {args.airspeed:g} m/s, AoA 0")
             ax.grid(True, alpha=0.3)
-        axes[1].legend(fontsize=7, ncol=2)
-        fig.tight_layout()
+        handles, labels = axes[0].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=8, frameon=False)
+        fig.tight_layout(rect=(0, 0.12, 1, 1))
         fig.savefig(out / "windtunnel.png", dpi=120)
         plt.close(fig)
     # Orderings the paper reports (MODELING.md), checked on the sweep's 63 deg points.
