@@ -141,6 +141,7 @@ AeroModel::AeroModel(const Airframe& a) : a_(a) {
   flap_tau_ = FlapTau(a.wing.elevon_chord_ratio);
   flap_moment_ratio_ = FlapMomentRatio(a.wing.elevon_chord_ratio);
   section_ = SectionConstants(a.aero, lift_slope_, ar_, flap_moment_ratio_);
+  rotor_mid_chord_z_ = -a.mass.cg_from_le + 0.5 * a.wing.ChordAt(a.rotor.arm_y);
   const int n = a.wing.strips_per_half;
   const double half = 0.5 * a.wing.span;
   const double z_le = -a.mass.cg_from_le;
@@ -231,8 +232,7 @@ Wrench AeroModel::Compute(const BodyState& body, const ActuatorVector& act, cons
     wk.hub_B = hub;
     wk.speed = vi;
     if (vi > 0) {
-      const double chord = a_.wing.ChordAt(rp.arm_y);
-      const Vector3d p_mid(0, wk.y, -a_.mass.cg_from_le + 0.5 * chord);
+      const Vector3d p_mid(0, wk.y, rotor_mid_chord_z_);
       const Vector3d rel = p_mid - hub;
       const double d = std::max(0.0, rel.dot(wk.dir_B));
       const double v_s = vi * (1 + d / std::sqrt(d * d + R * R));

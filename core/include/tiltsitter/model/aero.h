@@ -107,6 +107,7 @@ class AeroModel {
   double ar_;
   double flap_tau_, flap_moment_ratio_;
   SectionConstants section_;
+  double rotor_mid_chord_z_;  // m, z_B of the mid-chord behind the rotors (where the slipstream is evaluated)
 };
 
 }  // namespace tiltsitter
