@@ -10,7 +10,11 @@ add_library(tiltsitter_core STATIC
   src/model/sensors.cc
   src/sim/world.cc
   src/sim/simulator.cc
+  src/sim/flight.cc
 )
+# Controller sources (one file per piece).
+file(GLOB _control_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/control/*.cc)
+target_sources(tiltsitter_core PRIVATE ${_control_sources})
 add_library(tiltsitter::core ALIAS tiltsitter_core)
 target_include_directories(tiltsitter_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(tiltsitter_core PUBLIC Eigen3::Eigen PkgConfig::BULLET PRIVATE tomlplusplus::tomlplusplus)

@@ -14,3 +14,13 @@ target_link_libraries(core_tests PRIVATE tiltsitter::core GTest::gtest_main)
 target_compile_definitions(core_tests PRIVATE
   TILTSITTER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(core_tests DISCOVERY_TIMEOUT 60)
+
+# Controller tests: every tests/control/*.cc.
+file(GLOB _control_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/control/*.cc)
+if(_control_tests)
+  add_executable(control_tests ${_control_tests})
+  target_link_libraries(control_tests PRIVATE tiltsitter::core GTest::gtest_main)
+  target_compile_definitions(control_tests PRIVATE
+    TILTSITTER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(control_tests DISCOVERY_TIMEOUT 60)
+endif()

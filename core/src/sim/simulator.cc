@@ -23,6 +23,7 @@ void SimConfig::Visit(ParamVisitor& v) {
   sensors.Visit(v);
   sim.Visit(v);
   wind.Visit(v);
+  controller.Visit(v);
 }
 
 InitialCondition LyingOnGround(const Airframe& a, double tilt, double yaw) {

@@ -7,6 +7,7 @@
 #include <memory>
 #include <string>
 
+#include "tiltsitter/control/params.h"
 #include "tiltsitter/model/actuators.h"
 #include "tiltsitter/model/aero.h"
 #include "tiltsitter/model/airframe.h"
@@ -28,6 +29,7 @@ struct SimConfig {
   SensorParams sensors;
   SimParams sim;
   WindParams wind;
+  ControllerParams controller;  // the baseline controller (the plant ignores it)
   void Visit(ParamVisitor& v);
 };
 

@@ -1,0 +1,232 @@
+// Weighted-least-squares control allocation with box bounds (the allocator of
+// both INDI loops):
+//
+//   min_u  ||Wu (u - up)||^2 + gamma ||Wv (G u - v)||^2   s.t.  umin <= u <= umax
+//
+// solved by the primal active-set method (Harkegard 2002, Smeur et al. 2020;
+// the algorithm of Paparazzi's wls_alloc.c). The cost is written as one least
+// squares ||A u - b||^2 with
+//   A = [sqrt(gamma) diag(wv) G ; diag(wu)]   ((NV + NU) x NU)
+//   b = [sqrt(gamma) diag(wv) v ; diag(wu) up]
+// Starting from a feasible u, each iteration solves the least squares with the
+// bounded inputs of the working set held at their bound (column-pivoted QR of
+// the stacked A, which stays well conditioned where the normal equations would
+// square gamma); it steps towards that minimiser until the first bound is hit
+// (added to the working set), or, when the full step is feasible, checks the
+// Lagrange multipliers of the working set and drops the most negative one.
+// All storage is fixed-size: no heap allocation, runs at the controller rate.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/QR>
+
+#include <algorithm>
+#include <array>
+#include <cassert>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+namespace tiltsitter {
+
+template <int NU, int NV>
+struct WlsProblem {
+  Eigen::Matrix<double, NV, NU> G;          // control effectiveness (NV x NU)
+  Eigen::Matrix<double, NV, 1> v;           // objective, pseudo-control (NV)
+  Eigen::Matrix<double, NV, 1> wv;          // diagonal of Wv, objective priorities, > 0 (NV)
+  Eigen::Matrix<double, NU, 1> wu;          // diagonal of Wu, input weights, > 0 (NU)
+  Eigen::Matrix<double, NU, 1> up;          // preferred input (NU)
+  Eigen::Matrix<double, NU, 1> umin, umax;  // box bounds, umin <= umax; umin == umax fixes
+                                            // the input; +-inf allowed (unbounded) (NU)
+  double gamma = 1e4;                       // -, weight of the objective vs the input term, > 0
+};
+
+template <int NU>
+struct WlsResult {
+  Eigen::Matrix<double, NU, 1> u;    // solution, always inside the bounds (NU)
+  std::array<int8_t, NU> active{};   // -1 at lower bound, +1 at upper bound, 0 free;
+                                     // a fixed input (umin == umax) reports -1
+  int iterations = 0;                // subproblem solves done
+  bool converged = false;            // false when the iteration cap was hit (u is then the
+                                     // last feasible iterate) or the problem was not finite
+};
+
+namespace wls_internal {
+
+// A negative multiplier smaller than this many roundoff units of its own
+// evaluation (eps |a_j|^T (|A| |u| + |b|)) is taken as zero rather than as a
+// reason to release the bound: it prevents cycling between adding and dropping
+// a bound whose multiplier is numerically zero.
+inline constexpr double kMultiplierTol = 100 * std::numeric_limits<double>::epsilon();
+
+template <int NU, int NV>
+bool IsFinite(const WlsProblem<NU, NV>& p) {
+  return p.G.allFinite() && p.v.allFinite() && p.wv.allFinite() && p.wu.allFinite() &&
+         p.up.allFinite() && std::isfinite(p.gamma) && !p.umin.hasNaN() && !p.umax.hasNaN();
+}
+
+// The conditions the caller guarantees (checked by assert only: callers are internal).
+template <int NU, int NV>
+bool IsValid(const WlsProblem<NU, NV>& p) {
+  if (!(p.gamma > 0) || !(p.wv.array() > 0).all() || !(p.wu.array() > 0).all()) return false;
+  for (int j = 0; j < NU; ++j) {
+    if (!(p.umin[j] <= p.umax[j]) || p.umin[j] == INFINITY || p.umax[j] == -INFINITY) return false;
+  }
+  return true;
+}
+
+}  // namespace wls_internal
+
+// Cost ||Wu (u - up)||^2 + gamma ||Wv (G u - v)||^2 of u (NU) for problem p.
+template <int NU, int NV>
+double WlsCost(const WlsProblem<NU, NV>& p, const Eigen::Matrix<double, NU, 1>& u) {
+  return p.gamma * (p.wv.cwiseProduct(p.G * u - p.v)).squaredNorm() +
+         (p.wu.cwiseProduct(u - p.up)).squaredNorm();
+}
+
+// Solves the bounded WLS problem p with at most max_iterations subproblem solves.
+// `warm` (optional): previous result used as the start (u clipped into the
+// bounds, its active set reused) -- the firmware's warm start. Without it the
+// start is, as in the firmware, the middle of the box with an empty working set.
+// Non-finite data: returns that start point (finite where the bounds are) with
+// converged = false and 0 iterations.
+template <int NU, int NV>
+WlsResult<NU> SolveWls(const WlsProblem<NU, NV>& p, int max_iterations = 100,
+                       const WlsResult<NU>* warm = nullptr) {
+  constexpr int NR = NV + NU;
+  using VecU = Eigen::Matrix<double, NU, 1>;
+  using VecR = Eigen::Matrix<double, NR, 1>;
+  using MatA = Eigen::Matrix<double, NR, NU>;
+
+  WlsResult<NU> r;
+  VecU& u = r.u;
+  std::array<int8_t, NU>& w = r.active;  // the working set
+  std::array<bool, NU> fixed{};
+
+  // Start point: feasible, working-set inputs exactly at their bound.
+  const bool use_warm = warm != nullptr && warm->u.allFinite();
+  for (int j = 0; j < NU; ++j) {
+    fixed[j] = p.umin[j] == p.umax[j];
+    double start = use_warm ? warm->u[j] : 0.5 * (p.umin[j] + p.umax[j]);
+    if (!std::isfinite(start)) start = p.up[j];  // a half-infinite box
+    if (!std::isfinite(start)) start = 0.0;      // only with non-finite data
+    int8_t side = use_warm ? warm->active[j] : 0;
+    if (use_warm && start <= p.umin[j]) side = -1;
+    if (use_warm && start >= p.umax[j]) side = +1;
+    if (fixed[j]) side = -1;
+    const double bound = side < 0 ? p.umin[j] : p.umax[j];
+    if (side == 0 || !std::isfinite(bound)) {  // free (an infinite bound is no constraint)
+      w[j] = 0;
+      u[j] = std::clamp(start, p.umin[j], p.umax[j]);
+    } else {
+      w[j] = side < 0 ? -1 : +1;
+      u[j] = bound;
+    }
+  }
+  if (!wls_internal::IsFinite(p)) return r;
+  assert(wls_internal::IsValid(p) && "WlsProblem: gamma, wv, wu > 0 and umin <= umax");
+
+  // Stacked least squares ||A u - b||^2.
+  MatA A;
+  VecR b;
+  const double sg = std::sqrt(p.gamma);
+  A.template topRows<NV>() = (sg * p.wv).asDiagonal() * p.G;
+  A.template bottomRows<NU>() = p.wu.asDiagonal();
+  b.template head<NV>() = sg * p.wv.cwiseProduct(p.v);
+  b.template tail<NU>() = p.wu.cwiseProduct(p.up);
+  const MatA A_abs = A.cwiseAbs();
+
+  Eigen::ColPivHouseholderQR<MatA> qr;
+  MatA Aw, As;
+  VecR bw, bs, row_size;
+  std::array<int, NR> order;
+  VecU target;
+  for (int it = 0; it < max_iterations; ++it) {
+    r.iterations = it + 1;
+    // Subproblem: minimise over the free inputs, the working set held at its
+    // bounds. A bounded column is replaced by a unit vector on its own Wu row
+    // (whose right-hand side is zeroed): orthogonal to all other columns, it
+    // decouples that input and keeps the fixed-size matrix full rank.
+    Aw = A;
+    bw = b;
+    for (int j = 0; j < NU; ++j) {
+      if (w[j] == 0) continue;
+      bw -= A.col(j) * u[j];
+      Aw.col(j).setZero();
+      Aw(NV + j, j) = 1.0;
+      bw[NV + j] = 0.0;
+    }
+    // Rows sorted by decreasing magnitude before the QR: with column pivoting
+    // this keeps the solve accurate across the weight ratios (heavily weighted
+    // rows first, Cox & Higham 1998), also when a whole objective row is zero.
+    for (int i = 0; i < NR; ++i) {
+      order[i] = i;
+      row_size[i] = Aw.row(i).cwiseAbs().maxCoeff();
+    }
+    std::sort(order.begin(), order.end(), [&](int i, int k) {
+      return row_size[i] > row_size[k] || (row_size[i] == row_size[k] && i < k);
+    });
+    for (int i = 0; i < NR; ++i) {
+      As.row(i) = Aw.row(order[i]);
+      bs[i] = bw[order[i]];
+    }
+    qr.compute(As);
+    target = qr.solve(bs);
+
+    if (!target.allFinite()) break;  // degenerate data (e.g. a zero weight in release)
+
+    // Step towards the subspace minimiser; stop at the first bound on the way.
+    double alpha = 1.0;
+    int blocking = -1;
+    for (int j = 0; j < NU; ++j) {
+      if (w[j] != 0) {
+        target[j] = u[j];
+        continue;
+      }
+      const double step = target[j] - u[j];
+      if (target[j] > p.umax[j] && step > 0) {
+        const double a = (p.umax[j] - u[j]) / step;
+        if (a < alpha) alpha = a, blocking = j;
+      } else if (target[j] < p.umin[j] && step < 0) {
+        const double a = (p.umin[j] - u[j]) / step;
+        if (a < alpha) alpha = a, blocking = j;
+      }
+    }
+    if (blocking >= 0) {
+      alpha = std::clamp(alpha, 0.0, 1.0);
+      for (int j = 0; j < NU; ++j) {
+        if (w[j] == 0) u[j] = std::clamp(u[j] + alpha * (target[j] - u[j]), p.umin[j], p.umax[j]);
+      }
+      w[blocking] = target[blocking] > p.umax[blocking] ? +1 : -1;
+      u[blocking] = w[blocking] > 0 ? p.umax[blocking] : p.umin[blocking];
+      continue;
+    }
+
+    // Full step: u is the minimiser on the current working set. The multiplier
+    // of a bound is the cost gradient pushing u_j against it; optimal when all >= 0.
+    for (int j = 0; j < NU; ++j) {
+      if (w[j] == 0) u[j] = std::clamp(target[j], p.umin[j], p.umax[j]);
+    }
+    const VecR res = A * u - b;
+    const VecR magnitude = A_abs * u.cwiseAbs() + b.cwiseAbs();  // roundoff scale of res
+    int drop = -1;
+    double most_negative = 0.0;
+    for (int j = 0; j < NU; ++j) {
+      if (w[j] == 0 || fixed[j]) continue;
+      const double lambda = w[j] * -A.col(j).dot(res);  // lower: +grad_j, upper: -grad_j
+      const double tol = wls_internal::kMultiplierTol * A_abs.col(j).dot(magnitude);
+      if (lambda < -tol && lambda < most_negative) {
+        most_negative = lambda;
+        drop = j;
+      }
+    }
+    if (drop < 0) {
+      r.converged = true;
+      break;
+    }
+    w[drop] = 0;
+  }
+  return r;
+}
+
+}  // namespace tiltsitter

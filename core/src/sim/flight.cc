@@ -1,0 +1,351 @@
+#include "tiltsitter/sim/flight.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "tiltsitter/control/effectiveness.h"
+#include "tiltsitter/math/rotation.h"
+
+namespace tiltsitter {
+
+namespace {
+
+Leg MakeLeg(Leg::Kind k, const char* name, double n, double e, double d, double duration = 0,
+            double speed = 0) {
+  Leg l;
+  l.kind = k;
+  l.name = name;
+  l.target_W = Eigen::Vector3d(n, e, d);
+  l.duration = duration;
+  l.speed = speed;
+  return l;
+}
+
+using K = Leg::Kind;
+
+}  // namespace
+
+std::vector<std::pair<std::string, std::string>> ScenarioList() {
+  return {
+      {"mission", "full envelope: pivot take-off, climb, transition, 4 waypoints at 16 m/s, "
+                  "back-transition, descent, pivot landing"},
+      {"pivot_takeoff", "pivot take-off from lying flat, then a short hover"},
+      {"hover", "hover hold at 10 m for 20 s"},
+      {"climb_descent", "8 m climb and descent at 1 m/s (paper Fig. 12), north_4 wind"},
+      {"sharp_turn", "'stop and go' turn with a 12.3 deg apex angle (paper Fig. 13)"},
+  };
+}
+
+Scenario MakeScenario(const std::string& name) {
+  Scenario s;
+  s.name = name;
+  for (const auto& [n, d] : ScenarioList())
+    if (n == name) s.description = d;
+  const double alt = -15.0;
+  if (name == "mission") {
+    s.on_ground = true;
+    s.expect_landing = true;
+    s.max_time = 240;
+    s.plan.legs = {
+        MakeLeg(K::kVertical, "climb", 0, 0, alt),
+        MakeLeg(K::kHover, "hover", 0, 0, alt, 2.0),
+        MakeLeg(K::kRoute, "WP1", 150, 0, alt),
+        MakeLeg(K::kRoute, "WP2", 150, 150, alt),
+        MakeLeg(K::kRoute, "WP3", -50, 150, alt),
+        MakeLeg(K::kRoute, "WP4", -50, 0, alt),
+        MakeLeg(K::kGoto, "home", 0, 0, alt),
+        MakeLeg(K::kHover, "hover_home", 0, 0, alt, 2.0),
+        MakeLeg(K::kLand, "land", 0, 0, 0),
+    };
+  } else if (name == "pivot_takeoff") {
+    s.on_ground = true;
+    s.max_time = 15;
+    s.plan.legs = {MakeLeg(K::kVertical, "climb", 0, 0, -2.0), MakeLeg(K::kHover, "hover", 0, 0, -2.0, 3.0)};
+  } else if (name == "hover") {
+    s.start_W = Eigen::Vector3d(0, 0, -10);
+    s.max_time = 25;
+    s.plan.legs = {MakeLeg(K::kHover, "hover", 0, 0, -10, 20.0)};
+  } else if (name == "climb_descent") {
+    s.start_W = Eigen::Vector3d(0, 0, -3);
+    s.default_wind = "north_4";
+    s.max_time = 60;
+    s.plan.legs = {
+        MakeLeg(K::kHover, "hover_low", 0, 0, -3, 3.0),
+        MakeLeg(K::kVertical, "climb", 0, 0, -11, 0, 1.0),
+        MakeLeg(K::kHover, "hover_high", 0, 0, -11, 3.0),
+        MakeLeg(K::kVertical, "descent", 0, 0, -3, 0, 1.0),
+        MakeLeg(K::kHover, "hover_end", 0, 0, -3, 2.0),
+    };
+  } else if (name == "sharp_turn") {
+    s.start_W = Eigen::Vector3d(0, 0, alt);
+    s.max_time = 90;
+    const double apex = 12.3 * kDegToRad, L = 120.0;
+    s.plan.legs = {
+        MakeLeg(K::kRoute, "go", L, 0, alt),
+        MakeLeg(K::kGoto, "stop", L, 0, alt),
+        MakeLeg(K::kHover, "apex", L, 0, alt, 1.0),
+        MakeLeg(K::kRoute, "back", L - L * std::cos(apex), L * std::sin(apex), alt),
+        MakeLeg(K::kGoto, "end", L - L * std::cos(apex), L * std::sin(apex), alt),
+    };
+  } else {
+    std::string choices;
+    for (const auto& [n, d] : ScenarioList()) choices += (choices.empty() ? "" : ", ") + n;
+    throw ConfigError("unknown scenario '" + name + "' (choices: " + choices + ")");
+  }
+  return s;
+}
+
+int FlightLog::column(const std::string& name) const {
+  for (size_t i = 0; i < names.size(); ++i)
+    if (names[i] == name) return static_cast<int>(i);
+  return -1;
+}
+
+namespace {
+
+class LogWriter {
+ public:
+  explicit LogWriter(FlightLog& log) : log_(log) {}
+  void Add(const char* name, double v) {
+    if (first_row_) {
+      log_.names.emplace_back(name);
+      log_.columns.emplace_back();
+    }
+    log_.columns[col_++].push_back(v);
+  }
+  void EndRow() {
+    first_row_ = false;
+    col_ = 0;
+  }
+
+ private:
+  FlightLog& log_;
+  bool first_row_ = true;
+  size_t col_ = 0;
+};
+
+double Percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const double idx = q * (v.size() - 1);
+  const size_t i = static_cast<size_t>(idx);
+  const double f = idx - i;
+  return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
+}
+
+}  // namespace
+
+FlightResult RunFlight(const SimConfig& config, const Scenario& sc, std::uint64_t seed, const FlightOptions& opt) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  FlightResult res;
+  FlightSummary& S = res.summary;
+  Simulator sim(config);
+  const ControllerParams& cp = config.controller;
+
+  InitialCondition ic;
+  if (sc.on_ground) {
+    ic = LyingOnGround(config.airframe, 0.0, sc.start_yaw);
+  } else {
+    ic = HoverAt(sc.start_W, sc.start_yaw);
+    const double t = 0.5 * config.airframe.mass.mass * kGravity;
+    ic.actuators = {0, 0, t, t, 0, 0};
+  }
+  sim.Reset(seed, ic);
+
+  FlightManager fm(cp, sc.plan);
+  const double dt = config.sim.physics_dt;
+  const int ctrl_every = std::max(1, static_cast<int>(std::lround(1.0 / (cp.indi.rate * dt))));
+  const int log_every = opt.log_rate > 0 ? std::max(1, static_cast<int>(std::lround(1.0 / (opt.log_rate * dt)))) : 0;
+  const double max_time = opt.max_time > 0 ? opt.max_time : sc.max_time;
+  const std::int64_t max_steps = static_cast<std::int64_t>(std::ceil(max_time / dt));
+
+  // The autopilot's navigation is initialised at arming with the true start (GPS-aligned INS).
+  fm.Reset(sim.measurements(), ic.actuators, sc.on_ground, ic.body.p_W, ic.body.v_W, sc.on_ground ? opt.arm_time : 0.0);
+
+  LogWriter lw(res.log);
+  ActuatorVector cmd = ic.actuators;
+  std::int64_t flight_steps = 0;
+  std::array<std::int64_t, 6> sat_count{};
+  std::int64_t sat_any = 0, sat_tilt = 0, sat_elev = 0;
+  double err_sum = 0, err_sq = 0;
+  std::int64_t err_n = 0;
+  double climb_sum = 0, descent_sum = 0, climb3_sum = 0, descent3_sum = 0;
+  std::int64_t climb_n = 0, descent_n = 0;
+  std::vector<double> cruise;
+  double pivot_start = -1, handover_t = -1, overshoot = 0;
+  std::string failure;
+  double disarm_t = -1;
+
+  for (std::int64_t k = 0; k < max_steps; ++k) {
+    const Measurements& m = sim.measurements();
+    if (k % ctrl_every == 0) {
+      cmd = fm.Update(m);
+      const Phase ph = fm.phase();
+      if (ph == Phase::kPivotTakeoff && pivot_start < 0) pivot_start = sim.time();
+      if (ph == Phase::kFlight) {
+        if (handover_t < 0 && pivot_start >= 0) handover_t = sim.time();
+        ++flight_steps;
+        const auto& sat = fm.attitude().saturated();
+        bool any = false;
+        for (int i = 0; i < 6; ++i) {
+          sat_count[i] += sat[i];
+          any = any || sat[i];
+        }
+        sat_any += any;
+        sat_tilt += sat[kTiltL] || sat[kTiltR];
+        sat_elev += sat[kElevonL] || sat[kElevonR];
+        const Eigen::Vector3d& p = sim.state().p_W;
+        const Leg* leg = fm.navigator().leg();
+        const Eigen::Vector3d pref = fm.navigator().reference_position();
+        const double e3 = (p - pref).norm();
+        err_sum += e3;
+        err_sq += e3 * e3;
+        ++err_n;
+        if (leg && leg->kind == Leg::Kind::kVertical) {
+          const double eh = std::hypot(p.x() - leg->target_W.x(), p.y() - leg->target_W.y());
+          const bool up = leg->name.find("climb") != std::string::npos;
+          (up ? climb_sum : descent_sum) += eh;
+          (up ? climb3_sum : descent3_sum) += e3;
+          (up ? climb_n : descent_n) += 1;
+        }
+        if (leg && leg->kind == Leg::Kind::kRoute) {
+          const int li = fm.navigator().leg_index();
+          const double since = sim.time() - fm.navigator().leg_start_times()[li];
+          const double to_go = std::hypot(leg->target_W.x() - p.x(), leg->target_W.y() - p.y());
+          if (since > 5.0 && fm.navigator().cross_track_error() < 5.0 && to_go > 30.0)
+            cruise.push_back(sim.v_air_B().norm());
+        }
+      }
+      if (pivot_start >= 0 && (handover_t < 0 || sim.time() < handover_t + 0.5))
+        overshoot = std::max(overshoot, EulerZXYFromQuat(sim.state().q_WB).pitch - cp.pivot.theta_ref_takeoff);
+      if (ph == Phase::kFlight && sim.contacts().any && !(fm.navigator().leg() &&
+                                                           fm.navigator().leg()->kind == Leg::Kind::kLand)) {
+        if (sim.time() - (handover_t < 0 ? 0 : handover_t) > 3.0) failure = "crash: ground contact in flight";
+      }
+    }
+    if (log_every && k % log_every == 0) {
+      const BodyState& b = sim.state();
+      const EulerZXY e = EulerZXYFromQuat(b.q_WB);
+      const EulerZXY em = EulerZXYFromQuat(m.q_WB_est);
+      const EulerZXY er = fm.phase() == Phase::kFlight ? EulerZXYFromQuat(fm.attitude_setpoint().q_WB)
+                                                       : EulerZXY{0.0, fm.pitch_reference(), em.yaw};
+      const Eigen::Vector3d pref = fm.navigator().reference_position();
+      const auto& act = sim.actuator_state();
+      const Vector3d wind = sim.wind_W();
+      lw.Add("t", sim.time());
+      lw.Add("phase", static_cast<double>(fm.phase()));
+      lw.Add("leg", fm.navigator().leg_index());
+      lw.Add("p_N", b.p_W.x()); lw.Add("p_E", b.p_W.y()); lw.Add("p_D", b.p_W.z());
+      lw.Add("v_N", b.v_W.x()); lw.Add("v_E", b.v_W.y()); lw.Add("v_D", b.v_W.z());
+      lw.Add("roll", e.roll); lw.Add("pitch", e.pitch); lw.Add("yaw", e.yaw);
+      lw.Add("p", b.w_B.x()); lw.Add("q", b.w_B.y()); lw.Add("r", b.w_B.z());
+      lw.Add("airspeed", sim.v_air_B().norm());
+      lw.Add("wind_N", wind.x()); lw.Add("wind_E", wind.y()); lw.Add("wind_D", wind.z());
+      lw.Add("meas_roll", em.roll); lw.Add("meas_pitch", em.pitch); lw.Add("meas_yaw", em.yaw);
+      lw.Add("meas_p", m.gyro_B.x()); lw.Add("meas_q", m.gyro_B.y()); lw.Add("meas_r", m.gyro_B.z());
+      lw.Add("meas_airspeed", m.airspeed); lw.Add("meas_airspeed_valid", m.airspeed_valid);
+      lw.Add("ins_N", fm.guidance().ins().p_W().x()); lw.Add("ins_E", fm.guidance().ins().p_W().y());
+      lw.Add("ins_D", fm.guidance().ins().p_W().z());
+      lw.Add("lidar", m.lidar_valid ? m.lidar_range : std::nan(""));
+      lw.Add("ref_N", pref.x()); lw.Add("ref_E", pref.y()); lw.Add("ref_D", pref.z());
+      lw.Add("ref_roll", er.roll); lw.Add("ref_pitch", er.pitch); lw.Add("ref_yaw", er.yaw);
+      lw.Add("ref_thrust_z", fm.attitude_setpoint().thrust_z);
+      for (int i = 0; i < 6; ++i) lw.Add((std::string("cmd_") + kActuatorNames[i]).c_str(), cmd[i]);
+      for (int i = 0; i < 6; ++i) lw.Add((std::string("act_") + kActuatorNames[i]).c_str(), act[i]);
+      for (int i = 0; i < 6; ++i)
+        lw.Add((std::string("sat_") + kActuatorNames[i]).c_str(),
+               fm.phase() == Phase::kFlight && fm.attitude().saturated()[i]);
+      lw.Add("w_tilt", fm.attitude().tilt_weight()); lw.Add("w_elevon", fm.attitude().elevon_weight());
+      lw.Add("contact", sim.contacts().any); lw.Add("tail_contact", sim.contacts().tail);
+      lw.EndRow();
+    }
+    if (!failure.empty()) break;
+    if (fm.phase() == Phase::kDisarmed) {
+      if (disarm_t < 0) disarm_t = sim.time();
+      if (sim.time() - disarm_t >= opt.settle_time) break;  // let it settle before judging the rest
+    }
+    if (!sc.expect_landing && fm.mission_done()) break;
+    sim.Step(cmd);
+    const BodyState& b = sim.state();
+    if (!b.p_W.allFinite() || !b.v_W.allFinite() || b.v_W.norm() > 100.0 || b.w_B.norm() > 100.0) {
+      failure = "diverged: non-finite or out-of-bound state";
+      break;
+    }
+  }
+
+  S.duration = sim.time();
+  S.physics_steps = sim.steps();
+  S.events = fm.events();
+  // Phase times from the events.
+  {
+    double t_prev = 0;
+    Phase ph = sc.on_ground ? Phase::kGround : Phase::kFlight;
+    for (const auto& ev : S.events) {
+      S.phase_time[PhaseName(ph)] += ev.t - t_prev;
+      t_prev = ev.t;
+      ph = ev.to;
+    }
+    S.phase_time[PhaseName(ph)] += S.duration - t_prev;
+  }
+  const auto& plan = fm.navigator().plan();
+  for (size_t i = 0; i < plan.legs.size(); ++i) {
+    if (plan.legs[i].kind != Leg::Kind::kRoute) continue;
+    S.waypoint_names.push_back(plan.legs[i].name);
+    const double miss = fm.navigator().closest_approach()[i];
+    S.waypoint_miss.push_back(std::isfinite(miss) ? miss : -1.0);
+    S.waypoint_reached.push_back(std::isfinite(miss) && miss <= cp.nav.arrival_radius);
+  }
+  S.cruise_samples = static_cast<int>(cruise.size());
+  if (!cruise.empty()) {
+    double sum = 0;
+    for (double v : cruise) sum += v;
+    S.cruise_airspeed_mean = sum / cruise.size();
+    S.cruise_airspeed_p05 = Percentile(cruise, 0.05);
+    S.cruise_airspeed_p95 = Percentile(cruise, 0.95);
+    S.cruise_airspeed_min = *std::min_element(cruise.begin(), cruise.end());
+    S.cruise_airspeed_max = *std::max_element(cruise.begin(), cruise.end());
+  }
+  if (flight_steps > 0) {
+    for (int i = 0; i < 6; ++i) S.saturation[i] = static_cast<double>(sat_count[i]) / flight_steps;
+    S.saturation_any = static_cast<double>(sat_any) / flight_steps;
+    S.saturation_tilt = static_cast<double>(sat_tilt) / flight_steps;
+    S.saturation_elevon = static_cast<double>(sat_elev) / flight_steps;
+  }
+  if (err_n > 0) {
+    S.pos_error_mean = err_sum / err_n;
+    S.pos_error_rms = std::sqrt(err_sq / err_n);
+  }
+  if (climb_n > 0) {
+    S.climb_error_mean = climb_sum / climb_n;
+    S.climb_error3d_mean = climb3_sum / climb_n;
+  }
+  if (descent_n > 0) {
+    S.descent_error_mean = descent_sum / descent_n;
+    S.descent_error3d_mean = descent3_sum / descent_n;
+  }
+  S.handover_time = (handover_t >= 0 && pivot_start >= 0) ? handover_t - pivot_start : -1;
+  S.takeoff_overshoot = pivot_start >= 0 ? std::max(0.0, overshoot) : 0.0;
+  S.final_speed = sim.state().v_W.norm();
+  S.final_pitch = EulerZXYFromQuat(sim.state().q_WB).pitch;
+  S.landed_at_rest = fm.phase() == Phase::kDisarmed && S.final_speed < 0.2 && sim.contacts().any;
+
+  if (failure.empty()) {
+    if (sc.on_ground && handover_t < 0) failure = "pivot take-off did not reach hand-over";
+    else if (!fm.mission_done() && !(sc.expect_landing && fm.phase() == Phase::kDisarmed))
+      failure = "mission not completed within " + std::to_string(static_cast<int>(max_time)) + " s";
+    else if (sc.expect_landing && !S.landed_at_rest) failure = "not landed at rest";
+    else
+      for (size_t i = 0; i < S.waypoint_reached.size(); ++i)
+        if (!S.waypoint_reached[i]) {
+          failure = "waypoint " + S.waypoint_names[i] + " missed";
+          break;
+        }
+  }
+  S.failure = failure;
+  S.success = failure.empty();
+  S.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return res;
+}
+
+}  // namespace tiltsitter

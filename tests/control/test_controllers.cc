@@ -1,0 +1,212 @@
+// Sim-in-the-loop and model tests of the baseline controller pieces.
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "tiltsitter/control/effectiveness.h"
+#include "tiltsitter/control/flight_manager.h"
+#include "tiltsitter/control/navigation.h"
+#include "tiltsitter/control/pivot.h"
+#include "tiltsitter/model/config_io.h"
+#include "tiltsitter/sim/flight.h"
+
+namespace tiltsitter {
+namespace {
+
+// The paper's pivot model I' q_dot = l1 T sin(delta) - m g l2 sin(-theta), integrated with
+// RK4 using exactly the controller's own parameters (the ideal case): once z = k1 x1 + q has
+// converged, the pitch error decays as x1 exp(-k1 t).
+TEST(Pivot, IdealModelPitchErrorDecaysAtK1) {
+  ControllerParams p;
+  PivotController pc(p);
+  const double I = pc.pivot_inertia(), m = p.model.mass, l1 = p.pivot.l1, l2 = p.pivot.l2;
+  for (double theta0 : {-90.0 * kDegToRad, -40.0 * kDegToRad}) {
+    double th = theta0, q = 0;
+    const double dt = 1e-4;
+    double t_conv = -1, x1_conv = 0;
+    double worst = 0;
+    for (int k = 0; k < 40000; ++k) {
+      const PivotOutput o = pc.Update(th, q, 0.0, 0.0);
+      auto f = [&](double th_, double q_) {
+        return (l1 * o.thrust_total * std::sin(o.tilt) - m * kGravity * l2 * std::sin(-th_)) / I;
+      };
+      // RK4 on (theta, q) with the command held.
+      const double k1t = q, k1q = f(th, q);
+      const double k2t = q + 0.5 * dt * k1q, k2q = f(th + 0.5 * dt * k1t, q + 0.5 * dt * k1q);
+      const double k3t = q + 0.5 * dt * k2q, k3q = f(th + 0.5 * dt * k2t, q + 0.5 * dt * k2q);
+      const double k4t = q + dt * k3q, k4q = f(th + dt * k3t, q + dt * k3q);
+      th += dt / 6 * (k1t + 2 * k2t + 2 * k3t + k4t);
+      q += dt / 6 * (k1q + 2 * k2q + 2 * k3q + k4q);
+      const double t = (k + 1) * dt;
+      const double x1 = th;
+      const double z = p.pivot.k1 * x1 + q;
+      if (t_conv < 0 && std::abs(z) < 1e-3 * std::abs(theta0) * p.pivot.k1) {
+        t_conv = t;
+        x1_conv = x1;
+      }
+      if (t_conv > 0 && t - t_conv < 1.5) {
+        const double expected = x1_conv * std::exp(-p.pivot.k1 * (t - t_conv));
+        if (std::abs(expected) > 1e-3) worst = std::max(worst, std::abs(x1 / expected - 1.0));
+      }
+    }
+    ASSERT_GT(t_conv, 0) << "z never converged from " << theta0;
+    EXPECT_LT(worst, 0.05) << "from theta0 = " << theta0 / kDegToRad << " deg";
+    EXPECT_LT(std::abs(th), 1e-4);
+  }
+}
+
+TEST(Pivot, EquilibriumCommandHoldsAnyPitch) {
+  // At rest on the equilibrium (x1 = 0, q = 0) the command is (T_eq, -theta) and its moment
+  // balances gravity exactly.
+  ControllerParams p;
+  PivotController pc(p);
+  for (double th : {-60.0, -30.0, -5.0}) {
+    const double theta = th * kDegToRad;
+    const PivotOutput o = pc.Update(theta, 0.0, theta, 0.0);
+    const double moment =
+        p.pivot.l1 * o.thrust_total * std::sin(o.tilt) - p.model.mass * kGravity * p.pivot.l2 * std::sin(-theta);
+    EXPECT_NEAR(moment, 0.0, 1e-12);
+    EXPECT_NEAR(o.tilt, -theta, 1e-12);
+    EXPECT_NEAR(o.thrust_total, p.model.mass * kGravity * p.pivot.l2 / p.pivot.l1, 1e-12);
+  }
+}
+
+TEST(Effectiveness, RotorColumnsAreDerivativesOfThePaperEquations) {
+  ControlModelParams m;
+  ElevonEffParams e;
+  const ActuatorVector u0 = {0.3, -0.2, 2.1, 2.6, 0.1, -0.1};
+  const auto G = IndiEffectiveness(m, e, u0, -0.3, 0.0, false);
+  auto moments = [&](const ActuatorVector& u) {
+    const double b = m.arm_y, l = m.arm_z;
+    Eigen::Vector4d r;
+    r << (b * u[2] * std::cos(u[0]) - b * u[3] * std::cos(u[1])) / m.ixx,
+        (l * u[2] * std::sin(u[0]) + l * u[3] * std::sin(u[1])) / m.iyy,
+        (-b * u[2] * std::sin(u[0]) + b * u[3] * std::sin(u[1])) / m.izz, SpecificThrust(m, u);
+    return r;
+  };
+  for (int j = 0; j < 4; ++j) {
+    ActuatorVector up = u0, um = u0;
+    const double h = 1e-6;
+    up[j] += h;
+    um[j] -= h;
+    const Eigen::Vector4d fd = (moments(up) - moments(um)) / (2 * h);
+    for (int i = 0; i < 4; ++i) EXPECT_NEAR(G(i, j), fd(i), 1e-6 * (1 + std::abs(fd(i)))) << i << "," << j;
+  }
+  // Elevon schedule: hover value at pitch 0, forward value below -60 deg, V^2 law above 12 m/s.
+  EXPECT_DOUBLE_EQ(ElevonPitchEff(e, 0.0, 0.0, false), 13.10);
+  EXPECT_DOUBLE_EQ(ElevonPitchEff(e, -70 * kDegToRad, 5.0, true), 21.83);
+  EXPECT_NEAR(ElevonPitchEff(e, -45 * kDegToRad, 0.0, false), 0.5 * (13.10 + 21.83), 1e-12);
+  EXPECT_NEAR(ElevonYawEff(e, -80 * kDegToRad, 16.0, true), 15.72 + 0.0873 * 256, 1e-12);
+  EXPECT_DOUBLE_EQ(G(2, kElevonR), -G(2, kElevonL));
+}
+
+TEST(Navigation, GroundSpeedGivesTheRequestedAirspeed) {
+  const Eigen::Vector3d w(1.5, 6.7, 0);
+  for (double ang : {0.0, 1.0, 2.0, 3.0, 4.5}) {
+    const Eigen::Vector3d d(std::cos(ang), std::sin(ang), 0);
+    const double gs = GroundSpeedForAirspeed(d, w, 16.0);
+    EXPECT_NEAR((gs * d - w).norm(), 16.0, 1e-9);
+  }
+}
+
+FlightResult Fly(const std::string& scenario, const std::string& variant, std::uint64_t seed,
+                 const std::string& wind = "") {
+  SimConfig c;
+  const Scenario s = MakeScenario(scenario);
+  c.wind = WindPreset(wind.empty() ? s.default_wind : wind);
+  c.controller.variant = variant;
+  return RunFlight(c, s, seed);
+}
+
+TEST(FlightLoop, HoverHoldInCalmAir) {
+  const auto r = Fly("hover", "tre", 3, "calm");
+  EXPECT_TRUE(r.summary.success) << r.summary.failure;
+  EXPECT_LT(r.summary.pos_error_mean, 0.5);
+  EXPECT_EQ(r.summary.saturation_any, 0.0);
+}
+
+TEST(FlightLoop, AttitudeLoopTracksAStep) {
+  // Inner loop alone on the plant: a 15 deg roll step from hover is reached within 0.6 s.
+  SimConfig c;
+  Simulator sim(c);
+  InitialCondition ic = HoverAt(Eigen::Vector3d(0, 0, -20));
+  const double th = 0.5 * c.airframe.mass.mass * kGravity;
+  ic.actuators = {0, 0, th, th, 0, 0};
+  sim.Reset(5, ic);
+  IndiAttitude att(c.controller);
+  att.Reset(ic.actuators, sim.measurements());
+  AttitudeSetpoint sp;
+  sp.q_WB = QuatFromEulerZXY({15 * kDegToRad, 0.0, 0.0});
+  sp.thrust_z = kGravity / std::cos(15 * kDegToRad);
+  ActuatorVector cmd = ic.actuators;
+  double t_reach = -1, peak = 0;
+  for (int k = 0; k < 2000; ++k) {
+    if (k % 2 == 0) cmd = att.Update(sim.measurements(), sp);
+    sim.Step(cmd);
+    const double roll = EulerZXYFromQuat(sim.state().q_WB).roll;
+    peak = std::max(peak, roll);
+    if (t_reach < 0 && roll > 13.5 * kDegToRad) t_reach = sim.time();
+  }
+  EXPECT_GT(t_reach, 0);
+  EXPECT_LT(t_reach, 0.6);
+  EXPECT_LT(peak, 20 * kDegToRad);
+  EXPECT_NEAR(EulerZXYFromQuat(sim.state().q_WB).roll, 15 * kDegToRad, 1.5 * kDegToRad);
+}
+
+TEST(FlightLoop, PivotTakeoffReachesHandoverInEightWindSeeds) {
+  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+    const auto r = Fly("pivot_takeoff", "tre", seed, "paper_outdoor");
+    EXPECT_GE(r.summary.handover_time, 0) << "seed " << seed;
+    EXPECT_LT(r.summary.takeoff_overshoot, 10 * kDegToRad) << "seed " << seed;
+  }
+}
+
+TEST(FlightLoop, FullMissionCompletes) {
+  const auto r = Fly("mission", "tre", 1);
+  const auto& S = r.summary;
+  EXPECT_TRUE(S.success) << S.failure;
+  ASSERT_EQ(S.waypoint_reached.size(), 4u);
+  for (bool b : S.waypoint_reached) EXPECT_TRUE(b);
+  EXPECT_GT(S.cruise_samples, 1000);
+  EXPECT_NEAR(S.cruise_airspeed_mean, 16.0, 1.5);
+  EXPECT_GT(S.cruise_airspeed_p05, 14.5);
+  EXPECT_LT(S.cruise_airspeed_p95, 17.5 + 1.0);  // turbulence: 95th percentile within 1 m/s more
+  EXPECT_TRUE(S.landed_at_rest);
+  EXPECT_LT(S.saturation_tilt + S.saturation_elevon, 0.03);
+}
+
+TEST(FlightLoop, ClimbDescentTreBeatsElevonOnly) {
+  const auto tre = Fly("climb_descent", "tre", 1).summary;
+  const auto e = Fly("climb_descent", "e", 1).summary;
+  EXPECT_LE(tre.descent_error_mean, 0.5);
+  EXPECT_GE(e.descent_error_mean, 3.0 * tre.descent_error_mean);
+  EXPECT_GT(e.saturation_elevon, 0.0);
+  EXPECT_EQ(tre.saturation_elevon, 0.0);
+}
+
+TEST(FlightLoop, SameSeedSameLogBitwise) {
+  const auto a = Fly("pivot_takeoff", "tre", 11, "paper_outdoor");
+  const auto b = Fly("pivot_takeoff", "tre", 11, "paper_outdoor");
+  ASSERT_EQ(a.log.rows(), b.log.rows());
+  ASSERT_EQ(a.log.names, b.log.names);
+  for (size_t i = 0; i < a.log.columns.size(); ++i)
+    for (size_t k = 0; k < a.log.rows(); ++k) {
+      const double x = a.log.columns[i][k], y = b.log.columns[i][k];
+      ASSERT_TRUE((std::isnan(x) && std::isnan(y)) || x == y) << a.log.names[i] << " row " << k;
+    }
+  const auto c = Fly("pivot_takeoff", "tre", 12, "paper_outdoor");
+  EXPECT_NE(a.log.columns[a.log.column("pitch")], c.log.columns[c.log.column("pitch")]);
+}
+
+TEST(FlightLoop, UnknownScenarioNamesTheChoices) {
+  try {
+    MakeScenario("loop_the_loop");
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("loop_the_loop"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("mission"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace tiltsitter

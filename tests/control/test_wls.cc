@@ -1,0 +1,564 @@
+// WLS allocator: checked against an independent brute-force solve of the same
+// small QP (every assignment free / at lower / at upper of each input), against
+// the KKT conditions, and against plain least squares when no bound is active.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "tiltsitter/control/wls.h"
+
+// Heap-allocation counter for the NoHeapAllocation test: malloc/calloc/realloc
+// of this executable forward to glibc and count only while a thread enables it
+// (Eigen allocates through malloc, not operator new). Left out under
+// sanitizers, which provide their own malloc.
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(memory_sanitizer) || \
+    __has_feature(thread_sanitizer)
+#define TILTSITTER_WLS_SANITIZED 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define TILTSITTER_WLS_SANITIZED 1
+#endif
+#if defined(__GLIBC__) && !defined(TILTSITTER_WLS_SANITIZED)
+#define TILTSITTER_WLS_COUNT_MALLOC 1
+namespace {
+thread_local bool g_count_allocations = false;
+thread_local long g_allocations = 0;
+}  // namespace
+extern "C" {
+void* __libc_malloc(size_t) noexcept;
+void* __libc_calloc(size_t, size_t) noexcept;
+void* __libc_realloc(void*, size_t) noexcept;
+void* malloc(size_t n) noexcept {
+  if (g_count_allocations) ++g_allocations;
+  return __libc_malloc(n);
+}
+void* calloc(size_t n, size_t size) noexcept {
+  if (g_count_allocations) ++g_allocations;
+  return __libc_calloc(n, size);
+}
+void* realloc(void* ptr, size_t n) noexcept {
+  if (g_count_allocations) ++g_allocations;
+  return __libc_realloc(ptr, n);
+}
+}
+#endif
+
+namespace tiltsitter {
+namespace {
+
+// Cost agreement with the brute force: both solve the same QR-based least
+// squares, so they agree to a few ulps times the conditioning (~1e-12 seen);
+// 1e-9 is the acceptance line of the issue.
+constexpr double kCostRelTol = 1e-9;
+// Stationarity of the gradient A^T (A u - b), relative to |a_j| (|A u - b| + |b|).
+constexpr double kKktRelTol = 1e-9;
+// Distance (relative to max(1, |bound|)) under which an input counts as at its bound.
+constexpr double kBoundTol = 1e-12;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+template <int NU, int NV>
+struct Stacked {
+  Eigen::MatrixXd A;
+  Eigen::VectorXd b;
+};
+
+// A = [sqrt(gamma) Wv G ; Wu], b = [sqrt(gamma) Wv v ; Wu up], built entry by entry.
+template <int NU, int NV>
+Stacked<NU, NV> Stack(const WlsProblem<NU, NV>& p) {
+  Stacked<NU, NV> s{Eigen::MatrixXd::Zero(NV + NU, NU), Eigen::VectorXd::Zero(NV + NU)};
+  for (int i = 0; i < NV; ++i) {
+    for (int j = 0; j < NU; ++j) s.A(i, j) = std::sqrt(p.gamma) * p.wv[i] * p.G(i, j);
+    s.b[i] = std::sqrt(p.gamma) * p.wv[i] * p.v[i];
+  }
+  for (int j = 0; j < NU; ++j) {
+    s.A(NV + j, j) = p.wu[j];
+    s.b[NV + j] = p.wu[j] * p.up[j];
+  }
+  return s;
+}
+
+// The cost as written in the paper, summed term by term.
+template <int NU, int NV>
+double Cost(const WlsProblem<NU, NV>& p, const Eigen::Matrix<double, NU, 1>& u) {
+  double c = 0;
+  for (int j = 0; j < NU; ++j) c += std::pow(p.wu[j] * (u[j] - p.up[j]), 2);
+  for (int i = 0; i < NV; ++i) {
+    double gu = 0;
+    for (int j = 0; j < NU; ++j) gu += p.G(i, j) * u[j];
+    c += p.gamma * std::pow(p.wv[i] * (gu - p.v[i]), 2);
+  }
+  return c;
+}
+
+template <int NU>
+struct BruteForce {
+  Eigen::Matrix<double, NU, 1> u;
+  double cost = kInf;
+};
+
+// Global minimum over all 3^NU assignments (free / at lower / at upper): the
+// reduced least squares on the free inputs, kept when feasible. The optimum is
+// the feasible candidate of its own active pattern, so it is always found.
+template <int NU, int NV>
+BruteForce<NU> SolveBruteForce(const WlsProblem<NU, NV>& p) {
+  const Stacked<NU, NV> s = Stack(p);
+  BruteForce<NU> best;
+  int n_assign = 1;
+  for (int j = 0; j < NU; ++j) n_assign *= 3;
+  for (int code = 0; code < n_assign; ++code) {
+    Eigen::Matrix<double, NU, 1> u;
+    std::vector<int> free;
+    bool skip = false;
+    for (int j = 0, c = code; j < NU; ++j, c /= 3) {
+      const int state = c % 3;  // 0 free, 1 lower, 2 upper
+      if (state == 0) {
+        free.push_back(j);
+        u[j] = 0;
+      } else {
+        u[j] = state == 1 ? p.umin[j] : p.umax[j];
+        skip |= !std::isfinite(u[j]);
+      }
+    }
+    if (skip) continue;
+    if (!free.empty()) {
+      Eigen::MatrixXd Af(NV + NU, static_cast<int>(free.size()));
+      Eigen::VectorXd rhs = s.b - s.A * u;  // u is zero on the free inputs
+      for (size_t k = 0; k < free.size(); ++k) Af.col(k) = s.A.col(free[k]);
+      const Eigen::VectorXd uf = Af.colPivHouseholderQr().solve(rhs);
+      bool feasible = true;
+      for (size_t k = 0; k < free.size(); ++k) {
+        const int j = free[k];
+        const double tol_lo = kBoundTol * std::max(1.0, std::abs(p.umin[j]));
+        const double tol_hi = kBoundTol * std::max(1.0, std::abs(p.umax[j]));
+        feasible &= uf[k] >= p.umin[j] - tol_lo && uf[k] <= p.umax[j] + tol_hi;
+        u[j] = std::clamp(uf[k], p.umin[j], p.umax[j]);
+      }
+      if (!feasible) continue;
+    }
+    const double c = Cost(p, u);
+    if (c < best.cost) best.cost = c, best.u = u;
+  }
+  return best;
+}
+
+// KKT conditions of u: feasible; gradient zero on free inputs, pushing against
+// the bound (multiplier >= 0) on bounded ones; `active` consistent with u.
+template <int NU, int NV>
+void ExpectKkt(const WlsProblem<NU, NV>& p, const WlsResult<NU>& r) {
+  const Stacked<NU, NV> s = Stack(p);
+  const Eigen::VectorXd res = s.A * r.u - s.b;
+  const Eigen::VectorXd grad = s.A.transpose() * res;  // half the cost gradient
+  for (int j = 0; j < NU; ++j) {
+    ASSERT_GE(r.u[j], p.umin[j]) << "input " << j;
+    ASSERT_LE(r.u[j], p.umax[j]) << "input " << j;
+    if (r.active[j] < 0) {
+      EXPECT_EQ(r.u[j], p.umin[j]) << "input " << j;
+    } else if (r.active[j] > 0) {
+      EXPECT_EQ(r.u[j], p.umax[j]) << "input " << j;
+    }
+    if (p.umin[j] == p.umax[j]) continue;
+    const double tol = kKktRelTol * s.A.col(j).norm() * (res.norm() + s.b.norm());
+    const bool at_lo = r.u[j] <= p.umin[j] + kBoundTol * std::max(1.0, std::abs(p.umin[j]));
+    const bool at_hi = r.u[j] >= p.umax[j] - kBoundTol * std::max(1.0, std::abs(p.umax[j]));
+    if (at_lo) {
+      EXPECT_GE(grad[j], -tol) << "input " << j << " at lower bound";
+    } else if (at_hi) {
+      EXPECT_LE(grad[j], tol) << "input " << j << " at upper bound";
+    } else {
+      EXPECT_NEAR(grad[j], 0.0, tol) << "input " << j << " free";
+    }
+  }
+}
+
+double LogUniform(std::mt19937_64& rng, double lo, double hi) {
+  return std::exp(std::uniform_real_distribution<double>(std::log(lo), std::log(hi))(rng));
+}
+
+// A random bounded problem shaped like the INDI allocation: effectiveness
+// columns and rows of different magnitudes with some structural zeros, input
+// weights over three decades, bounds of different widths (a few inputs fixed),
+// a preferred input sometimes outside the box and an objective produced by an
+// input partly outside it, so that some bounds are active and others not.
+template <int NU, int NV>
+WlsProblem<NU, NV> RandomProblem(std::mt19937_64& rng, const Eigen::Matrix<double, NV, 1>& wv,
+                                 double p_fixed = 0.05) {
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::bernoulli_distribution zero(0.15), fixed(p_fixed);
+  WlsProblem<NU, NV> p;
+  Eigen::Matrix<double, NV, 1> row_scale;
+  Eigen::Matrix<double, NU, 1> col_scale;
+  for (int i = 0; i < NV; ++i) row_scale[i] = LogUniform(rng, 0.1, 10.0);
+  for (int j = 0; j < NU; ++j) col_scale[j] = LogUniform(rng, 0.03, 30.0);
+  for (int i = 0; i < NV; ++i) {
+    for (int j = 0; j < NU; ++j) p.G(i, j) = zero(rng) ? 0.0 : row_scale[i] * col_scale[j] * normal(rng);
+  }
+  p.wv = wv;
+  Eigen::Matrix<double, NU, 1> u_demand;
+  for (int j = 0; j < NU; ++j) {
+    p.wu[j] = LogUniform(rng, 0.001, 1.0);
+    const double center = uni(rng), half = fixed(rng) ? 0.0 : LogUniform(rng, 0.1, 3.0);
+    p.umin[j] = center - half;
+    p.umax[j] = center + half;
+    p.up[j] = center + 1.2 * half * uni(rng);
+    u_demand[j] = center + 1.6 * std::max(half, 0.1) * uni(rng);
+  }
+  p.v = p.G * u_demand;
+  for (int i = 0; i < NV; ++i) p.v[i] += 0.1 * row_scale[i] * normal(rng);
+  p.gamma = 1e4;
+  return p;
+}
+
+// Solves n random problems, checks each against the brute force and KKT.
+template <int NU, int NV>
+void CheckRandomProblems(int n, uint64_t seed, const Eigen::Matrix<double, NV, 1>& wv) {
+  std::mt19937_64 rng(seed);
+  double worst_rel = 0;
+  long total_iterations = 0;
+  int max_iterations = 0, n_active = 0, n_fixed = 0;
+  for (int k = 0; k < n; ++k) {
+    const WlsProblem<NU, NV> p = RandomProblem<NU, NV>(rng, wv);
+    const WlsResult<NU> r = SolveWls(p);
+    ASSERT_TRUE(r.converged) << "problem " << k;
+    ASSERT_TRUE(r.u.allFinite()) << "problem " << k;
+    const BruteForce<NU> bf = SolveBruteForce(p);
+    const double c = Cost(p, r.u);
+    const double rel = std::abs(c - bf.cost) / std::max(bf.cost, 1e-300);
+    worst_rel = std::max(worst_rel, rel);
+    EXPECT_LE(rel, kCostRelTol) << "problem " << k << ": cost " << c << " vs brute force " << bf.cost;
+    ExpectKkt(p, r);
+    total_iterations += r.iterations;
+    max_iterations = std::max(max_iterations, r.iterations);
+    for (int j = 0; j < NU; ++j) {
+      n_fixed += p.umin[j] == p.umax[j];
+      n_active += r.active[j] != 0 && p.umin[j] != p.umax[j];
+    }
+  }
+  std::printf("[   stats  ] %dx%d: %d problems, worst relative cost difference %.3g, "
+              "iterations mean %.2f max %d, active bounds %.2f per problem (+%.2f fixed)\n",
+              NU, NV, n, worst_rel, double(total_iterations) / n, max_iterations,
+              double(n_active) / n, double(n_fixed) / n);
+}
+
+using Problem64 = WlsProblem<6, 4>;
+using Vec6 = Eigen::Matrix<double, 6, 1>;
+const Eigen::Vector4d kWv64(10, 10, 0.1, 1);  // roll, pitch, yaw, thrust priorities
+
+TEST(WlsCost, MatchesDefinition) {
+  std::mt19937_64 rng(1);
+  for (int k = 0; k < 20; ++k) {
+    const Problem64 p = RandomProblem<6, 4>(rng, kWv64);
+    const Vec6 u = Vec6::Random();
+    EXPECT_NEAR(WlsCost(p, u), Cost(p, u), 1e-12 * Cost(p, u));
+    const Stacked<6, 4> s = Stack(p);
+    EXPECT_NEAR(WlsCost(p, u), (s.A * u - s.b).squaredNorm(), 1e-10 * Cost(p, u));
+  }
+}
+
+TEST(Wls, RandomProblems6x4MatchBruteForce) {
+  CheckRandomProblems<6, 4>(2000, 20200612, kWv64);
+}
+
+TEST(Wls, RandomProblems3x3MatchBruteForce) {  // the guidance loop's size
+  CheckRandomProblems<3, 3>(1000, 33, Eigen::Vector3d(1, 1, 0.5));
+}
+
+TEST(Wls, UnconstrainedEqualsLeastSquares) {
+  std::mt19937_64 rng(2);
+  for (const double bound : {1e6, kInf}) {
+    for (int k = 0; k < 100; ++k) {
+      Problem64 p = RandomProblem<6, 4>(rng, kWv64, 0.0);
+      p.umin.setConstant(-bound);
+      p.umax.setConstant(bound);
+      const WlsResult<6> r = SolveWls(p);
+      const Stacked<6, 4> s = Stack(p);
+      const Eigen::VectorXd u_ls = s.A.colPivHouseholderQr().solve(s.b);
+      ASSERT_TRUE(r.converged);
+      EXPECT_EQ(r.iterations, 1);
+      EXPECT_LE((r.u - u_ls).norm(), 1e-10 * u_ls.norm()) << "bound " << bound << " problem " << k;
+      for (int j = 0; j < 6; ++j) EXPECT_EQ(r.active[j], 0);
+    }
+  }
+}
+
+TEST(Wls, WarmStartMatchesColdStart) {
+  // A slowly varying sequence, as at the controller rate: each solve is warm
+  // started from the previous result.
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  for (int seq = 0; seq < 20; ++seq) {
+    Problem64 p = RandomProblem<6, 4>(rng, kWv64);
+    const Eigen::Vector4d v0 = p.v;
+    WlsResult<6> prev = SolveWls(p);
+    long cold_iterations = 0, warm_iterations = 0;
+    for (int step = 0; step < 200; ++step) {
+      for (int i = 0; i < 4; ++i) p.v[i] = v0[i] * (1 + 0.5 * std::sin(0.03 * step + i)) + 0.01 * normal(rng);
+      p.G *= 1 + 1e-3 * normal(rng);
+      const WlsResult<6> cold = SolveWls(p);
+      const WlsResult<6> warm = SolveWls(p, 100, &prev);
+      ASSERT_TRUE(cold.converged && warm.converged);
+      const double c = Cost(p, cold.u);
+      EXPECT_NEAR(Cost(p, warm.u), c, kCostRelTol * c) << "sequence " << seq << " step " << step;
+      // The problem is strictly convex: the minimiser is unique.
+      EXPECT_LE((warm.u - cold.u).norm(), 1e-6 * (1 + cold.u.norm()));
+      cold_iterations += cold.iterations;
+      warm_iterations += warm.iterations;
+      prev = warm;
+    }
+    EXPECT_LE(warm_iterations, cold_iterations) << "sequence " << seq;
+  }
+  // Warm started from its own solution, the solver only verifies it.
+  const Problem64 p = RandomProblem<6, 4>(rng, kWv64);
+  const WlsResult<6> r = SolveWls(p);
+  const WlsResult<6> again = SolveWls(p, 100, &r);
+  EXPECT_TRUE(again.converged);
+  EXPECT_EQ(again.iterations, 1);
+  EXPECT_EQ(again.u, r.u);
+}
+
+TEST(Wls, WarmStartFromAnyGuessIsOptimal) {
+  std::mt19937_64 rng(4);
+  std::uniform_int_distribution<int> side(-1, 1);
+  for (int k = 0; k < 200; ++k) {
+    const Problem64 p = RandomProblem<6, 4>(rng, kWv64);
+    const double best = SolveBruteForce(p).cost;
+    WlsResult<6> guess;
+    guess.u = 10 * Vec6::Random();  // mostly outside the bounds
+    for (auto& a : guess.active) a = static_cast<int8_t>(side(rng));
+    if (k % 10 == 0) guess.u[0] = NAN;  // unusable guess: falls back to the cold start
+    const WlsResult<6> r = SolveWls(p, 100, &guess);
+    ASSERT_TRUE(r.converged);
+    EXPECT_NEAR(Cost(p, r.u), best, kCostRelTol * best) << "problem " << k;
+    ExpectKkt(p, r);
+  }
+}
+
+TEST(Wls, FixedInputsStayFixed) {
+  std::mt19937_64 rng(5);
+  for (int k = 0; k < 200; ++k) {
+    Problem64 p = RandomProblem<6, 4>(rng, kWv64, 0.0);
+    p.umax[0] = p.umin[0];  // e.g. a tilt servo held (TR/E variants)
+    p.umin[3] = p.umax[3];
+    const WlsResult<6> r = SolveWls(p);
+    ASSERT_TRUE(r.converged);
+    EXPECT_EQ(r.u[0], p.umin[0]);
+    EXPECT_EQ(r.u[3], p.umax[3]);
+    EXPECT_EQ(r.active[0], -1);
+    EXPECT_EQ(r.active[3], -1);
+    const double best = SolveBruteForce(p).cost;
+    EXPECT_NEAR(Cost(p, r.u), best, kCostRelTol * best);
+  }
+  // All inputs fixed: nothing to solve.
+  Problem64 p = RandomProblem<6, 4>(rng, kWv64);
+  p.umax = p.umin;
+  const WlsResult<6> r = SolveWls(p);
+  EXPECT_TRUE(r.converged);
+  EXPECT_EQ(r.u, p.umin);
+}
+
+TEST(Wls, BoundVertexOptimum) {
+  // Each input drives its own objective; the demand and the preference lie
+  // beyond the upper bounds, so the optimum is the vertex u = umax.
+  WlsProblem<4, 4> p;
+  p.G = Eigen::Vector4d(2.0, -1.0, 0.5, 3.0).asDiagonal();
+  p.umin.setConstant(-1);
+  p.umax = Eigen::Vector4d(1, 0.5, 2, 0.1);
+  p.v = p.G * (2 * p.umax);
+  p.wv = Eigen::Vector4d(10, 10, 0.1, 1);
+  p.wu = Eigen::Vector4d(1, 0.1, 0.01, 0.001);
+  p.up = p.umax * 3;
+  p.up[3] = 0;  // the preference inside the box: starts free, must still end at the bound
+  const WlsResult<4> r = SolveWls(p);
+  ASSERT_TRUE(r.converged);
+  EXPECT_EQ(r.u, p.umax);
+  for (int j = 0; j < 4; ++j) EXPECT_EQ(r.active[j], +1);
+  ExpectKkt(p, r);
+  EXPECT_NEAR(Cost(p, r.u), SolveBruteForce(p).cost, 1e-12 * Cost(p, r.u));
+
+  // Opposite corner, from inside the box with an empty working set.
+  p.v = p.G * (-3 * Eigen::Vector4d::Ones());
+  p.up.setZero();
+  const WlsResult<4> lo = SolveWls(p);
+  ASSERT_TRUE(lo.converged);
+  EXPECT_EQ(lo.u, p.umin);
+  EXPECT_EQ(lo.iterations, 5);  // one bound added per iteration, then the multiplier check
+}
+
+TEST(Wls, IterationCapRespectedAndReported) {
+  // A cold start inside the box that must add several bounds one at a time.
+  std::mt19937_64 rng(6);
+  int capped = 0;
+  for (int k = 0; k < 200; ++k) {
+    Problem64 p = RandomProblem<6, 4>(rng, kWv64, 0.0);
+    p.up = 0.5 * (p.umin + p.umax);
+    p.v *= 5;
+    const WlsResult<6> full = SolveWls(p);
+    ASSERT_TRUE(full.converged);
+    double prev_cost = Cost(p, p.up);
+    for (int cap = 0; cap < full.iterations; ++cap) {
+      const WlsResult<6> r = SolveWls(p, cap);
+      EXPECT_FALSE(r.converged);
+      EXPECT_EQ(r.iterations, cap);
+      ASSERT_TRUE(r.u.allFinite());
+      EXPECT_TRUE((r.u.array() >= p.umin.array()).all() && (r.u.array() <= p.umax.array()).all());
+      // Primal active set: every iterate is feasible and no worse than the last.
+      const double c = Cost(p, r.u);
+      EXPECT_LE(c, prev_cost * (1 + 1e-12)) << "problem " << k << " cap " << cap;
+      prev_cost = c;
+      ++capped;
+    }
+    const WlsResult<6> at_cap = SolveWls(p, full.iterations);
+    EXPECT_TRUE(at_cap.converged);
+    EXPECT_EQ(at_cap.u, full.u);
+  }
+  EXPECT_GT(capped, 400);  // the cases above did exercise the cap
+}
+
+TEST(Wls, RankDeficientEffectiveness) {
+  // Duplicate columns (two actuators with the same effect), a zero row (an
+  // uncontrollable axis), a zero matrix: the input weights keep the problem
+  // strictly convex; u is finite and optimal.
+  std::mt19937_64 rng(7);
+  for (int k = 0; k < 300; ++k) {
+    Problem64 p = RandomProblem<6, 4>(rng, kWv64);
+    switch (k % 3) {
+      case 0: p.G.col(1) = p.G.col(0); p.G.col(5) = -2 * p.G.col(4); break;
+      case 1: p.G.row(2).setZero(); p.G.col(3) = p.G.col(2); break;
+      case 2: p.G.setZero(); break;
+    }
+    const WlsResult<6> r = SolveWls(p);
+    ASSERT_TRUE(r.converged);
+    ASSERT_TRUE(r.u.allFinite());
+    const double best = SolveBruteForce(p).cost;
+    EXPECT_NEAR(Cost(p, r.u), best, kCostRelTol * best) << "problem " << k;
+    ExpectKkt(p, r);
+    if (k % 3 == 2) {  // no effectiveness: the clipped preferred input
+      for (int j = 0; j < 6; ++j) EXPECT_NEAR(r.u[j], std::clamp(p.up[j], p.umin[j], p.umax[j]), 1e-12);
+    }
+  }
+}
+
+TEST(Wls, ExtremeWeightRatios) {
+  // The WLS-INDI schedule drives some input weights to 1e-3 while the tilt
+  // effectiveness is large: a condition number ~1e8 that the normal equations
+  // would square to ~1e16.
+  std::mt19937_64 rng(8);
+  for (int k = 0; k < 300; ++k) {
+    Problem64 p = RandomProblem<6, 4>(rng, kWv64);
+    p.G.col(0) *= 100;
+    p.G.col(1) *= 100;
+    p.wu[0] = p.wu[1] = 1e-3;
+    p.wu[2] = 1.0;
+    const WlsResult<6> r = SolveWls(p);
+    ASSERT_TRUE(r.converged);
+    const double best = SolveBruteForce(p).cost;
+    EXPECT_NEAR(Cost(p, r.u), best, kCostRelTol * best) << "problem " << k;
+    ExpectKkt(p, r);
+  }
+}
+
+TEST(Wls, InfiniteBoundsMixedWithFinite) {
+  std::mt19937_64 rng(9);
+  for (int k = 0; k < 200; ++k) {
+    Problem64 p = RandomProblem<6, 4>(rng, kWv64, 0.0);
+    p.umin[k % 6] = -kInf;
+    p.umax[(k + 1) % 6] = kInf;
+    const WlsResult<6> r = SolveWls(p);
+    ASSERT_TRUE(r.converged);
+    ASSERT_TRUE(r.u.allFinite());
+    const double best = SolveBruteForce(p).cost;
+    EXPECT_NEAR(Cost(p, r.u), best, kCostRelTol * best) << "problem " << k;
+    ExpectKkt(p, r);
+  }
+}
+
+TEST(Wls, NonFiniteDataGivesFiniteFeasibleOutput) {
+  std::mt19937_64 rng(10);
+  const Problem64 good = RandomProblem<6, 4>(rng, kWv64, 0.0);
+  const WlsResult<6> prev = SolveWls(good);
+  for (int k = 0; k < 5; ++k) {
+    Problem64 p = good;
+    switch (k) {
+      case 0: p.v[1] = NAN; break;
+      case 1: p.G(2, 3) = NAN; break;
+      case 2: p.G(0, 0) = kInf; break;
+      case 3: p.up[4] = NAN; break;
+      case 4: p.wu[2] = NAN; break;
+    }
+    for (const WlsResult<6>* warm : {static_cast<const WlsResult<6>*>(nullptr), &prev}) {
+      const WlsResult<6> r = SolveWls(p, 100, warm);
+      EXPECT_FALSE(r.converged) << "case " << k;
+      EXPECT_EQ(r.iterations, 0) << "case " << k;
+      ASSERT_TRUE(r.u.allFinite()) << "case " << k;
+      EXPECT_TRUE((r.u.array() >= p.umin.array()).all() && (r.u.array() <= p.umax.array()).all());
+    }
+  }
+}
+
+TEST(Wls, DeterministicAndPermutationEquivariant) {
+  // Reordering the inputs reorders the solution: the allocation does not
+  // depend on where an actuator sits in the vector.
+  std::mt19937_64 rng(11);
+  Eigen::PermutationMatrix<6> perm;
+  perm.indices() << 3, 0, 5, 1, 4, 2;
+  for (int k = 0; k < 100; ++k) {
+    const Problem64 p = RandomProblem<6, 4>(rng, kWv64);
+    const WlsResult<6> r = SolveWls(p);
+    const WlsResult<6> again = SolveWls(p);
+    EXPECT_EQ(r.u, again.u);
+    EXPECT_EQ(r.iterations, again.iterations);
+    Problem64 q = p;
+    q.G = p.G * perm.transpose();
+    q.wu = perm * p.wu;
+    q.up = perm * p.up;
+    q.umin = perm * p.umin;
+    q.umax = perm * p.umax;
+    const WlsResult<6> rq = SolveWls(q);
+    ASSERT_TRUE(rq.converged);
+    EXPECT_LE((rq.u - perm * r.u).norm(), 1e-8 * (1 + r.u.norm())) << "problem " << k;
+  }
+}
+
+#ifdef TILTSITTER_WLS_COUNT_MALLOC
+TEST(Wls, NoHeapAllocation) {
+  std::mt19937_64 rng(12);
+  std::vector<Problem64> problems;
+  for (int k = 0; k < 100; ++k) problems.push_back(RandomProblem<6, 4>(rng, kWv64));
+  std::vector<WlsResult<6>> results(problems.size());
+  WlsProblem<3, 3> small = RandomProblem<3, 3>(rng, Eigen::Vector3d(1, 1, 1));
+  WlsResult<3> small_result;
+  // Sanity check of the counter itself.
+  g_allocations = 0;
+  g_count_allocations = true;
+  void* volatile probe = std::malloc(16);
+  g_count_allocations = false;
+  std::free(probe);
+  ASSERT_EQ(g_allocations, 1);
+
+  g_allocations = 0;
+  g_count_allocations = true;
+  for (size_t k = 0; k < problems.size(); ++k) {
+    results[k] = SolveWls(problems[k]);
+    results[k] = SolveWls(problems[k], 100, &results[k]);
+  }
+  small_result = SolveWls(small);
+  g_count_allocations = false;
+  EXPECT_EQ(g_allocations, 0);
+  for (const auto& r : results) EXPECT_TRUE(r.converged);
+  EXPECT_TRUE(small_result.converged);
+}
+#endif
+
+}  // namespace
+}  // namespace tiltsitter
