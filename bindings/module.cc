@@ -39,6 +39,8 @@ py::array_t<double> Arr6(const ActuatorVector& a) { return py::array_t<double>(6
 
 }  // namespace
 
+void BindFlight(pybind11::module_& m);  // flight.cc
+
 PYBIND11_MODULE(_core, m) {
   m.doc() = "tiltsitter C++ engine: plant, force model and identification tools";
   py::register_exception<ConfigError>(m, "ConfigError", PyExc_ValueError);
@@ -153,4 +155,5 @@ PYBIND11_MODULE(_core, m) {
       },
       py::arg("config"), py::arg("airspeed"), py::arg("throttle"), py::arg("actuator"), py::arg("deflection"),
       "(pitch, roll) moments in N m with one left actuator deflected (rad), zero angle of attack.");
+  BindFlight(m);
 }

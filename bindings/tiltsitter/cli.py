@@ -173,43 +173,76 @@ def cmd_windtunnel(args):
 
 # ------------------------------------------------------------------------- fly
 def cmd_fly(args):
+    from ._core import run_flight, scenarios
+    names = [n for n, _ in scenarios()]
+    if args.scenario not in names:
+        raise UserError(f"scenario {args.scenario!r} is unknown (choices: {', '.join(names)})")
     cfg = _config(args)
-    if args.duration <= 0:
-        raise UserError(f"--duration = {args.duration}: must be > 0")
-    sim = Simulator(cfg)
-    # Open-loop flight from calm hover trim: the controllers drive `fly` once they exist;
-    # until then this flies the trim command with an elevon doublet and logs the response.
-    G, thrust = effectiveness(cfg, 0.0, 0.0)
-    sim.reset_hover(args.seed, np.array([0.0, 0.0, -10.0]), 0.0, thrust)
-    log_every = max(1, int(round(0.01 / cfg.physics_dt)))
-    n_steps = int(round(args.duration / cfg.physics_dt))
-    header = (["t"] + [f"p_W_{a}" for a in "xyz"] + [f"v_W_{a}" for a in "xyz"] + ["roll", "pitch", "yaw"]
-              + [f"w_B_{a}" for a in "xyz"] + [f"wind_W_{a}" for a in "xyz"]
-              + [f"cmd_{n}" for n in ACTUATOR_NAMES] + [f"act_{n}" for n in ACTUATOR_NAMES]
-              + [f"gyro_B_{a}" for a in "xyz"] + ["airspeed", "airspeed_valid", "lidar_range", "contact"])
+    try:
+        cfg.load_string(f'[controller]\nvariant = "{args.controller}"\n', "--controller")
+    except ConfigError as e:
+        raise UserError(str(e))
+    if args.wind is None:
+        from ._core import scenario_default_wind
+        cfg.set_wind_preset(scenario_default_wind(args.scenario))
+    wind = args.wind or "scenario default"
+    print(f"flying {args.scenario!r} with the {args.controller.upper()} controller (wind {wind}, seed {args.seed})")
+    last = [-1.0, ""]
+
+    def progress(t, phase):
+        if t - last[0] >= 10.0 or phase != last[1]:
+            print(f"  t = {t:6.1f} s  {phase}", flush=True)
+            last[0], last[1] = t, phase
+
+    res = run_flight(cfg, args.scenario, args.seed, progress=progress)
+    log, summ = res["log"], res["summary"]
+    summ = {"scenario": args.scenario, "controller": args.controller, "seed": args.seed,
+            "wind": args.wind or "scenario default", **summ}
     with _OutputDir(args.out) as out:
-        with open(out / "log.csv", "w", newline="") as f:
-            w = csv.writer(f)
-            w.writerow(header)
-            k = 0
-            while k < n_steps:
-                t = sim.time
-                doublet = 0.1 if 1.0 <= t < 1.3 else (-0.1 if 1.3 <= t < 1.6 else 0.0)
-                cmd = np.array([0.0, 0.0, thrust, thrust, doublet, doublet])
-                sim.step(cmd, log_every)
-                k += log_every
-                m = sim.measurements()
-                w.writerow([f"{sim.time:.4f}", *sim.p_W, *sim.v_W, *sim.euler_zxy, *sim.w_B, *sim.wind_W, *cmd,
-                            *sim.actuator_state, *m["gyro_B"], m["airspeed"], int(m["airspeed_valid"]),
-                            m["lidar_range"], int(sim.contact)])
-                if not np.all(np.isfinite(sim.p_W)):
-                    raise UserError("simulation diverged (non-finite state)")
-        summary = {"mode": "open-loop", "duration_s": args.duration, "seed": args.seed,
-                   "wind": args.wind, "final_p_W": list(map(float, sim.p_W)),
-                   "final_euler_zxy_rad": list(map(float, sim.euler_zxy)), "trim_thrust_N": thrust}
-        (out / "summary.json").write_text(json.dumps(summary, indent=2))
-    print(f"open-loop flight of {args.duration:g} s (wind {args.wind}, seed {args.seed}) logged to {args.out}/log.csv")
-    print(f"final position {np.round(sim.p_W, 3)} m, attitude {np.round(np.degrees(sim.euler_zxy), 2)} deg")
+        cols = res["columns"]
+        data = np.column_stack([log[c] for c in cols])
+        np.savetxt(out / "log.csv", data, delimiter=",", header=",".join(cols), comments="", fmt="%.9g")
+        (out / "summary.json").write_text(json.dumps(summ, indent=2))
+        from . import plots
+        plots.track(log, out / "track.png")
+        plots.attitude(log, out / "attitude.png")
+        plots.actuators(log, out / "actuators.png")
+    _print_summary(summ)
+    print(f"log, summary and plots in {args.out}/")
+    return 0
+
+
+def _print_summary(s):
+    rows = [("result", "success" if s["success"] else f"FAILED: {s['failure']}"),
+            ("flight time", f"{s['duration_s']:.1f} s ({s['real_time_factor']:.0f}x real time)")]
+    for ph, t in s["phase_time_s"].items():
+        rows.append((f"  {ph}", f"{t:.1f} s"))
+    for w in s["waypoints"]:
+        rows.append((f"waypoint {w['name']}", f"{'reached' if w['reached'] else 'MISSED'} (closest {w['closest_m']:.1f} m)"))
+    ca = s["cruise_airspeed"]
+    if ca["samples"]:
+        rows.append(("cruise airspeed", f"{ca['mean']:.2f} m/s (5-95 %: {ca['p05']:.2f}-{ca['p95']:.2f})"))
+    sat = s["saturation_fraction"]
+    rows.append(("saturation", f"any {100 * sat['any']:.2f} %, tilt {100 * sat['tilt']:.2f} %, "
+                               f"elevon {100 * sat['elevon']:.2f} %"))
+    pe = s["position_error_m"]
+    rows.append(("position error", f"mean {pe['mean']:.2f} m, rms {pe['rms']:.2f} m"))
+    if pe["climb_mean"] or pe["descent_mean"]:
+        rows.append(("vertical legs", f"climb {pe['climb_mean']:.3f} m, descent {pe['descent_mean']:.3f} m"))
+    if s["pivot"]["handover_time_s"] >= 0:
+        rows.append(("pivot take-off", f"hand-over after {s['pivot']['handover_time_s']:.2f} s, "
+                                       f"overshoot {s['pivot']['overshoot_deg']:.1f} deg"))
+    if s["landing"]["at_rest"]:
+        rows.append(("landing", f"at rest, pitch {s['landing']['final_pitch_deg']:.1f} deg"))
+    w = max(len(k) for k, _ in rows)
+    for k, v in rows:
+        print(f"  {k:<{w}}  {v}")
+
+
+def cmd_scenarios(args):
+    from ._core import scenarios
+    for name, desc in scenarios():
+        print(f"  {name:<14} {desc}")
     return 0
 
 
@@ -235,13 +268,18 @@ def build_parser():
         if wind:
             sp.add_argument("--wind", choices=WIND_PRESETS, default="calm", help="wind preset")
 
-    f = sub.add_parser("fly", help="fly the aircraft and write a log (open-loop until controllers land)")
-    common(f)
-    f.set_defaults(wind="paper_outdoor")
+    f = sub.add_parser("fly", help="fly a scenario with the baseline controller (default: the full mission)")
+    f.add_argument("scenario", nargs="?", default="mission", help="scenario name (see `tiltsitter scenarios`)")
+    f.add_argument("--controller", choices=("tre", "e", "tr"), default="tre",
+                   help="tre: tilt + elevons, e: elevons only, tr: tilt only")
+    f.add_argument("--params", type=_params_file, help="TOML file overriding the embedded parameters")
+    f.add_argument("--wind", choices=WIND_PRESETS, default=None, help="wind preset (default: the scenario's)")
     f.add_argument("--seed", type=_seed, default=0)
-    f.add_argument("--duration", type=_nonneg_float("--duration"), default=3.0, help="seconds")
     f.add_argument("--out", default="runs/fly", help="output directory")
     f.set_defaults(func=cmd_fly)
+
+    sc = sub.add_parser("scenarios", help="list the built-in scenarios")
+    sc.set_defaults(func=cmd_scenarios)
 
     e = sub.add_parser("effectiveness", help="control effectiveness of the force model vs the targets")
     common(e, wind=False)
@@ -259,6 +297,7 @@ def build_parser():
     common(a, wind=False)
     a.add_argument("--write", type=Path, help="write to this file (atomically)")
     a.set_defaults(func=cmd_airframe)
+
     return p
 
 

@@ -16,27 +16,41 @@ def run(*args):
     return subprocess.run([sys.executable, "-m", "tiltsitter", *args], capture_output=True, text=True)
 
 
-def test_fly_writes_log_and_summary(tmp_path):
+def test_fly_writes_log_summary_and_plots(tmp_path):
     out = tmp_path / "fly"
-    r = run("fly", "--duration", "1.0", "--out", str(out), "--seed", "3")
+    r = run("fly", "pivot_takeoff", "--out", str(out), "--seed", "3", "--wind", "paper_outdoor")
     assert r.returncode == 0, r.stderr
+    assert "pivot take-off" in r.stdout and "success" in r.stdout
     rows = list(csv.DictReader(open(out / "log.csv")))
-    assert len(rows) == 100
-    assert all(math.isfinite(float(rows[-1][k])) for k in ("p_W_x", "p_W_z", "pitch", "act_thrust_L"))
+    assert len(rows) > 300
+    assert all(math.isfinite(float(rows[-1][k])) for k in ("p_N", "p_D", "pitch", "act_thrust_L", "ref_pitch"))
+    phases = {int(float(r["phase"])) for r in rows}
+    assert {0, 1, 2, 3} <= phases  # ground, spool, pivot take-off, flight
     s = json.loads((out / "summary.json").read_text())
-    assert s["seed"] == 3 and s["wind"] == "paper_outdoor"
+    assert s["seed"] == 3 and s["wind"] == "paper_outdoor" and s["scenario"] == "pivot_takeoff"
+    assert s["success"] and s["pivot"]["handover_time_s"] > 0
+    for png in ("track.png", "attitude.png", "actuators.png"):
+        assert (out / png).stat().st_size > 10000
 
 
 def test_fly_same_seed_same_log(tmp_path):
     a, b = tmp_path / "a", tmp_path / "b"
-    assert run("fly", "--duration", "0.5", "--out", str(a)).returncode == 0
-    assert run("fly", "--duration", "0.5", "--out", str(b)).returncode == 0
+    assert run("fly", "hover", "--out", str(a)).returncode == 0
+    assert run("fly", "hover", "--out", str(b)).returncode == 0
     assert (a / "log.csv").read_bytes() == (b / "log.csv").read_bytes()
+
+
+def test_scenarios_lists_the_builtins():
+    r = run("scenarios")
+    assert r.returncode == 0
+    for name in ("mission", "pivot_takeoff", "hover", "climb_descent", "sharp_turn"):
+        assert name in r.stdout
 
 
 @pytest.mark.parametrize("args, needle", [
     (["fly", "--seed", "-1"], "--seed"),
-    (["fly", "--duration", "abc"], "--duration"),
+    (["fly", "loop_the_loop"], "loop_the_loop"),
+    (["fly", "--controller", "x"], "--controller"),
     (["fly", "--wind", "tornado"], "--wind"),
     (["fly", "--params", "/nonexistent.toml"], "no such file"),
     (["effectiveness", "--pitch-deg", "500"], "--pitch-deg"),

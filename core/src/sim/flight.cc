@@ -224,6 +224,7 @@ FlightResult RunFlight(const SimConfig& config, const Scenario& sc, std::uint64_
         if (sim.time() - (handover_t < 0 ? 0 : handover_t) > 3.0) failure = "crash: ground contact in flight";
       }
     }
+    if (opt.progress && k % 1000 == 0) opt.progress(sim.time(), PhaseName(fm.phase()));
     if (log_every && k % log_every == 0) {
       const BodyState& b = sim.state();
       const EulerZXY e = EulerZXYFromQuat(b.q_WB);

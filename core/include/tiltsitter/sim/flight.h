@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -77,6 +78,8 @@ struct FlightOptions {
   double arm_time = 0.5;    // s on the ground before spooling up
   double max_time = 0.0;    // s, override of the scenario's (0: keep)
   double settle_time = 2.0; // s simulated after disarming before the landing is judged
+  // Called about once per simulated second with (time, phase name); may be empty.
+  std::function<void(double, const char*)> progress;
 };
 
 struct FlightResult {

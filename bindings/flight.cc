@@ -1,0 +1,103 @@
+// Python bindings of the closed-loop flights (scenarios, RunFlight).
+#include <pybind11/functional.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include "tiltsitter/sim/flight.h"
+
+namespace py = pybind11;
+using namespace tiltsitter;
+
+namespace {
+
+py::dict SummaryDict(const FlightSummary& S) {
+  py::dict d;
+  d["success"] = S.success;
+  d["failure"] = S.failure;
+  d["duration_s"] = S.duration;
+  d["phase_time_s"] = S.phase_time;
+  py::list ev;
+  for (const auto& e : S.events) {
+    py::dict x;
+    x["t"] = e.t;
+    x["from"] = PhaseName(e.from);
+    x["to"] = PhaseName(e.to);
+    x["reason"] = e.reason;
+    ev.append(x);
+  }
+  d["events"] = ev;
+  py::list wps;
+  for (size_t i = 0; i < S.waypoint_names.size(); ++i) {
+    py::dict w;
+    w["name"] = S.waypoint_names[i];
+    w["closest_m"] = S.waypoint_miss[i];
+    w["reached"] = static_cast<bool>(S.waypoint_reached[i]);
+    wps.append(w);
+  }
+  d["waypoints"] = wps;
+  d["cruise_airspeed"] = py::dict(py::arg("mean") = S.cruise_airspeed_mean, py::arg("p05") = S.cruise_airspeed_p05,
+                                  py::arg("p95") = S.cruise_airspeed_p95, py::arg("min") = S.cruise_airspeed_min,
+                                  py::arg("max") = S.cruise_airspeed_max, py::arg("samples") = S.cruise_samples);
+  py::dict sat;
+  for (int i = 0; i < kNumActuators; ++i) sat[kActuatorNames[i]] = S.saturation[i];
+  sat["any"] = S.saturation_any;
+  sat["tilt"] = S.saturation_tilt;
+  sat["elevon"] = S.saturation_elevon;
+  d["saturation_fraction"] = sat;
+  d["position_error_m"] = py::dict(py::arg("mean") = S.pos_error_mean, py::arg("rms") = S.pos_error_rms,
+                                   py::arg("climb_mean") = S.climb_error_mean,
+                                   py::arg("descent_mean") = S.descent_error_mean,
+                                   py::arg("climb_mean_3d") = S.climb_error3d_mean,
+                                   py::arg("descent_mean_3d") = S.descent_error3d_mean);
+  d["pivot"] = py::dict(py::arg("handover_time_s") = S.handover_time,
+                        py::arg("overshoot_deg") = S.takeoff_overshoot * kRadToDeg);
+  d["landing"] = py::dict(py::arg("at_rest") = S.landed_at_rest, py::arg("final_speed") = S.final_speed,
+                          py::arg("final_pitch_deg") = S.final_pitch * kRadToDeg);
+  d["wall_time_s"] = S.wall_time;
+  d["physics_steps"] = S.physics_steps;
+  d["real_time_factor"] = S.wall_time > 0 ? S.duration / S.wall_time : 0.0;
+  return d;
+}
+
+}  // namespace
+
+void BindFlight(py::module_& m) {
+  m.def("scenarios", &ScenarioList, "built-in scenarios: [(name, description)]");
+  m.def(
+      "scenario_default_wind", [](const std::string& name) { return MakeScenario(name).default_wind; },
+      py::arg("scenario"));
+  m.def(
+      "run_flight",
+      [](const SimConfig& config, const std::string& scenario, std::uint64_t seed, double log_rate,
+         double max_time, py::object progress) {
+        const Scenario sc = MakeScenario(scenario);
+        FlightOptions opt;
+        opt.log_rate = log_rate;
+        opt.max_time = max_time;
+        if (!progress.is_none()) {
+          opt.progress = [progress](double t, const char* phase) {
+            py::gil_scoped_acquire gil;
+            progress(t, phase);
+          };
+        }
+        FlightResult r;
+        {
+          py::gil_scoped_release release;
+          r = RunFlight(config, sc, seed, opt);
+        }
+        py::dict log;
+        for (size_t i = 0; i < r.log.names.size(); ++i) {
+          const auto& c = r.log.columns[i];
+          log[py::str(r.log.names[i])] = py::array_t<double>(c.size(), c.data());
+        }
+        py::dict out;
+        out["log"] = log;
+        out["summary"] = SummaryDict(r.summary);
+        out["columns"] = r.log.names;
+        return out;
+      },
+      py::arg("config"), py::arg("scenario") = "mission", py::arg("seed") = 0, py::arg("log_rate") = 100.0,
+      py::arg("max_time") = 0.0, py::arg("progress") = py::none(),
+      "Fly a built-in scenario with the baseline controller; returns {'log': {column: array}, 'summary': {...}}");
+}
