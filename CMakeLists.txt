@@ -27,6 +27,8 @@ find_package(tomlplusplus REQUIRED)
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
 add_subdirectory(core)
+add_subdirectory(envs)
+add_subdirectory(optim)
 
 if(TILTSITTER_BUILD_PYTHON)
   add_subdirectory(bindings)

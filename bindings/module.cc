@@ -39,6 +39,8 @@ py::array_t<double> Arr6(const ActuatorVector& a) { return py::array_t<double>(6
 
 }  // namespace
 
+void BindEnvs(pybind11::module_& m);  // envs.cc
+void BindExport(pybind11::module_& m);  // export.cc
 void BindFlight(pybind11::module_& m);  // flight.cc
 
 PYBIND11_MODULE(_core, m) {
@@ -155,5 +157,7 @@ PYBIND11_MODULE(_core, m) {
       },
       py::arg("config"), py::arg("airspeed"), py::arg("throttle"), py::arg("actuator"), py::arg("deflection"),
       "(pitch, roll) moments in N m with one left actuator deflected (rad), zero angle of attack.");
+  BindEnvs(m);
+  BindExport(m);
   BindFlight(m);
 }

@@ -6,7 +6,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 APT_PACKAGES=(build-essential pkg-config libbullet-dev libeigen3-dev libnlopt-cxx-dev
-              libtomlplusplus-dev libgtest-dev libgmock-dev libbenchmark-dev libxml2-utils)
+              libtomlplusplus-dev libgtest-dev libgmock-dev libbenchmark-dev libxml2-utils libpugixml-dev)
 missing=()
 for p in "${APT_PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -24,3 +24,21 @@ if(_control_tests)
     TILTSITTER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(control_tests DISCOVERY_TIMEOUT 60)
 endif()
+
+# Optimisation / export tests: every tests/optim/*.cc.
+file(GLOB _optim_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/optim/*.cc)
+if(_optim_tests)
+  add_executable(optim_tests ${_optim_tests})
+  target_link_libraries(optim_tests PRIVATE tiltsitter::optim GTest::gtest_main)
+  target_compile_definitions(optim_tests PRIVATE
+    TILTSITTER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(optim_tests DISCOVERY_TIMEOUT 60)
+endif()
+
+# RL env tests: every tests/envs/*.cc.
+file(GLOB _envs_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/envs/*.cc)
+if(_envs_tests)
+  add_executable(envs_tests ${_envs_tests})
+  target_link_libraries(envs_tests PRIVATE tiltsitter::envs GTest::gtest_main)
+  gtest_discover_tests(envs_tests DISCOVERY_TIMEOUT 60)
+endif()

@@ -5,6 +5,7 @@ adds the command line, file formats and plots.
 """
 from ._core import (ACTUATOR_NAMES, ConfigError, SimConfig, Simulator, effectiveness,
                     wind_tunnel_moments)
+from . import envs  # noqa: F401  registers tiltsitter/<Task>-v0 with gymnasium
 
 __all__ = ["ACTUATOR_NAMES", "ConfigError", "SimConfig", "Simulator", "effectiveness",
            "wind_tunnel_moments", "load_config"]

@@ -298,6 +298,8 @@ def build_parser():
     a.add_argument("--write", type=Path, help="write to this file (atomically)")
     a.set_defaults(func=cmd_airframe)
 
+    from .export import add_parsers as add_export_parsers  # export, import-airframe
+    add_export_parsers(sub)
     return p
 
 

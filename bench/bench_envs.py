@@ -1,0 +1,75 @@
+#!/usr/bin/env python3
+"""Throughput of the tiltsitter envs (not a test): env-steps per second of the
+C++ vector env at N = 1, 8, 64 with 1 and 2 threads, against a python loop
+over N single gymnasium envs; Hover, "actuators" mode, random actions,
+100 Hz control (10 physics steps per env step), next-step autoreset.
+Prints the median of --repeats timed runs of --steps vector steps each.
+
+    python bench/bench_envs.py [--steps 200] [--repeats 5] [--task Hover]
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import time
+
+import gymnasium as gym
+import numpy as np
+
+import tiltsitter  # noqa: F401  registers the envs
+
+
+def bench_vector(task, n, threads, steps, repeats, seed=0):
+    venv = gym.make_vec(f"tiltsitter/{task}-v0", num_envs=n, vectorization_mode="vector_entry_point",
+                        num_threads=threads)
+    venv.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    actions = rng.uniform(-1, 1, size=(steps, n, 6)).astype(np.float32)
+    rates = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for k in range(steps):
+            venv.step(actions[k])
+        rates.append(n * steps / (time.perf_counter() - t0))
+    venv.close()
+    return statistics.median(rates)
+
+
+def bench_python_loop(task, n, steps, repeats, seed=0):
+    envs = [gym.make(f"tiltsitter/{task}-v0") for _ in range(n)]
+    for i, e in enumerate(envs):
+        e.reset(seed=seed + i)
+    rng = np.random.default_rng(seed)
+    actions = rng.uniform(-1, 1, size=(steps, n, 6)).astype(np.float32)
+    rates = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for k in range(steps):
+            for i, e in enumerate(envs):
+                _, _, term, trunc, _ = e.step(actions[k, i])
+                if term or trunc:
+                    e.reset()
+        rates.append(n * steps / (time.perf_counter() - t0))
+    return statistics.median(rates)
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--task", default="Hover")
+    p.add_argument("--steps", type=int, default=200, help="vector steps per timed run")
+    p.add_argument("--repeats", type=int, default=5)
+    args = p.parse_args()
+    print(f"task {args.task}, {args.steps} steps x {args.repeats} repeats, load average {os.getloadavg()[0]:.1f} "
+          f"on {os.cpu_count()} cores")
+    print(f"{'N':>4} {'python loop':>12} {'vector 1 thr':>13} {'vector 2 thr':>13} {'2/1 thr':>8} {'2 thr/loop':>10}")
+    for n in (1, 8, 64):
+        loop = bench_python_loop(args.task, n, max(20, args.steps // max(1, n // 8)), args.repeats)
+        v1 = bench_vector(args.task, n, 1, args.steps, args.repeats)
+        v2 = bench_vector(args.task, n, 2, args.steps, args.repeats)
+        print(f"{n:>4} {loop:>12.0f} {v1:>13.0f} {v2:>13.0f} {v2 / v1:>8.2f} {v2 / loop:>10.2f}", flush=True)
+    print("(env-steps per second, medians)")
+
+
+if __name__ == "__main__":
+    main()

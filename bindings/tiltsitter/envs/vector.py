@@ -1,0 +1,131 @@
+"""gymnasium.vector.VectorEnv over the C++ batched env (tiltsitter._core.VectorEnv)."""
+from __future__ import annotations
+
+import os
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from .. import _core
+from ._config import make_config
+
+# Info keys (arrays with num_envs rows) copied from the C++ buffers.
+INFO_KEYS = ("action_clipped", "is_success", "termination", "t", "p_W", "v_W", "w_B", "wind_W", "target_W",
+             "q_WB", "actuator_state", "contact")
+
+
+class TiltsitterVectorEnv(VectorEnv):
+    """N tailsitter envs stepped in C++ by a fixed thread pool, GIL released.
+
+    Made by ``gymnasium.make_vec("tiltsitter/<Task>-v0", num_envs=N,
+    vectorization_mode="vector_entry_point", num_threads=T, ...)``; every
+    other keyword is the single env's (TiltsitterEnv).
+
+    Autoreset: Gymnasium's next-step mode (``metadata["autoreset_mode"]``):
+    the step after env i terminated or truncated returns its reset
+    observation, reward 0, terminated = truncated = False, and ignores its
+    action. ``reset(options={"reset_mask": mask})`` resets only the masked envs.
+
+    Returned arrays are numpy views of C++ buffers (no copies). Two buffer
+    sets alternate, so what one call returned stays valid and unchanged
+    through the next call and is overwritten by the one after; pass
+    ``copy=True`` to get fresh arrays every call. Results are bitwise the
+    same for any num_threads and equal those of N single envs seeded
+    seed, seed + 1, ...
+    """
+
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+
+    def __init__(self, num_envs: int = 1, task: str = "Hover", *, num_threads: int | None = None, copy: bool = False,
+                 render_mode: str | None = None, **env_kwargs):
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+            raise ValueError(f"num_envs = {num_envs!r}: must be an int >= 1")
+        if num_threads is None:
+            num_threads = min(int(num_envs), os.cpu_count() or 1)
+        if isinstance(num_threads, bool) or not isinstance(num_threads, (int, np.integer)) or num_threads < 1:
+            raise ValueError(f"num_threads = {num_threads!r}: must be an int >= 1")
+        if render_mode is not None:
+            raise ValueError(f"render_mode = {render_mode!r}: the vector env does not render; "
+                             "use a single env (gymnasium.make) for frames")
+        if not isinstance(copy, bool):
+            raise TypeError("copy must be a bool")
+        if "max_episode_steps" in env_kwargs:
+            raise ValueError("max_episode_steps is not used: set task_options={'episode_time': seconds}")
+        cfg = make_config(task, **env_kwargs)
+        self._venv = _core.VectorEnv(cfg, int(num_envs), int(num_threads))
+        self.task = task
+        self.num_envs = int(num_envs)
+        self.num_threads = int(num_threads)
+        self.copy = copy
+        self.render_mode = None
+        self.metadata = dict(self.metadata, render_fps=int(round(1.0 / self._venv.control_dt)))
+        self.single_observation_space = spaces.Box(self._venv.observation_low, self._venv.observation_high,
+                                                   dtype=np.float32)
+        self.single_action_space = spaces.Box(-1.0, 1.0, shape=(self._venv.action_dim,), dtype=np.float32)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._views = [self._venv.buffers(0), self._venv.buffers(1)]
+        mask = np.ones(self.num_envs, dtype=bool)
+        self._masks = {"_" + k: mask for k in INFO_KEYS}
+        self._seeded = False
+
+    @property
+    def control_dt(self) -> float:
+        """s, duration of one env step."""
+        return self._venv.control_dt
+
+    def _out(self):
+        v = self._views[self._venv.current]
+        info = {k: v[k] for k in INFO_KEYS}
+        info.update(self._masks)
+        if self.copy:
+            info = {k: np.copy(a) for k, a in info.items()}
+            return (np.copy(v["obs"]), np.copy(v["reward"]), np.copy(v["terminated"]), np.copy(v["truncated"]),
+                    info)
+        return v["obs"], v["reward"], v["terminated"], v["truncated"], info
+
+    def reset(self, *, seed=None, options=None):
+        """seed: None, an int (env i gets seed + i) or a sequence of num_envs ints."""
+        super().reset(seed=seed if isinstance(seed, (int, np.integer)) or seed is None else None)
+        options = dict(options or {})
+        mask = options.pop("reset_mask", None)
+        if options:
+            raise ValueError(f"reset options {sorted(options)}: only 'reset_mask' is supported")
+        if mask is not None:
+            mask = np.asarray(mask)
+            if mask.dtype != np.bool_ or mask.shape != (self.num_envs,):
+                raise ValueError(f"reset_mask must be a bool array of shape ({self.num_envs},); "
+                                 f"got {mask.dtype} {mask.shape}")
+        seeds = None
+        if seed is None:
+            if not self._seeded:
+                base = int(self.np_random.integers(0, 2**62))
+                seeds = base + np.arange(self.num_envs, dtype=np.uint64)
+        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            if seed < 0:
+                raise ValueError(f"seed = {seed}: must be >= 0")
+            seeds = np.uint64(seed) + np.arange(self.num_envs, dtype=np.uint64)
+        else:
+            seeds = np.asarray(seed)
+            if seeds.shape != (self.num_envs,) or not np.issubdtype(seeds.dtype, np.integer) or (seeds < 0).any():
+                raise ValueError(f"seed must be None, an int or {self.num_envs} non-negative ints; got {seed!r}")
+            seeds = seeds.astype(np.uint64)
+        if seeds is not None:
+            self._seeded = True
+        self._venv.reset(seeds, mask)
+        obs, _, _, _, info = self._out()
+        return obs, info
+
+    def step(self, actions):
+        a = np.asarray(actions, dtype=np.float32)
+        if a.shape != (self.num_envs, self.single_action_space.shape[0]):
+            raise ValueError(f"actions must have shape {(self.num_envs, self.single_action_space.shape[0])}; "
+                             f"got {a.shape}")
+        self._venv.step(a)
+        return self._out()
+
+    def close_extras(self, **kwargs):
+        self._venv = None
+        self._views = None

@@ -1,0 +1,97 @@
+"""`tiltsitter export` and `tiltsitter import-airframe`: parameters <-> Paparazzi airframe files.
+
+The conversions (actuator order, PPRZ units, G1 scaling, pivot gains, the
+weight-schedule table) are in C++ (optim/src/paparazzi.cc); see docs/paparazzi.md.
+"""
+from pathlib import Path
+
+from . import ConfigError, load_config
+from ._core import (export_airframe_xml, export_c_header, import_airframe, merge_airframe,
+                    write_file_atomic)
+
+FORMATS = ("paparazzi", "c-header")
+
+
+def _read_text(path, what):
+    p = Path(path)
+    if not p.is_file():
+        raise ValueError(f"{what} = {str(path)!r}: no such file")
+    try:
+        return p.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ValueError(f"{path}: not UTF-8 text (byte {e.start})")
+
+
+def _check_output(path):
+    out = Path(path)
+    if out.is_dir():
+        raise ValueError(f"-o = {str(path)!r}: is a directory")
+    if not out.resolve().parent.is_dir():
+        raise ValueError(f"-o = {str(path)!r}: directory {str(out.parent)!r} does not exist")
+    return out
+
+
+def cmd_export(args):
+    if args.params_pos and args.params:
+        raise ValueError("give the parameter file either as PARAMS or as --params, not both")
+    params = args.params_pos or args.params
+    if params is not None:
+        _read_text(params, "PARAMS")  # clear message for a missing file before the TOML loader runs
+    if args.airframe and args.format != "paparazzi":
+        raise ValueError(f"--airframe: only with --format paparazzi (got --format {args.format})")
+    out = _check_output(args.output)
+    cfg = load_config(params)
+    if args.format == "c-header":
+        text = export_c_header(cfg)
+        changes = None
+    elif args.airframe:
+        text, changes = merge_airframe(_read_text(args.airframe, "--airframe"), str(args.airframe), cfg)
+    else:
+        text = export_airframe_xml(cfg, args.name)
+        changes = None
+    write_file_atomic(str(out), text)
+    source = params or "the embedded default parameters"
+    if changes is None:
+        print(f"wrote {out} ({args.format}) from {source}")
+    else:
+        print(f"merged {source} into {args.airframe} -> {out}: {len(changes)} change(s)")
+        for c in changes:
+            print(f"  {c}")
+    return 0
+
+
+def cmd_import_airframe(args):
+    xml = _read_text(args.airframe, "AIRFRAME")
+    out = _check_output(args.output)
+    base = load_config(args.params)
+    cfg, notes, imported = import_airframe(xml, str(args.airframe), base)
+    header = [f"# Parameters imported from the Paparazzi airframe {args.airframe} by tiltsitter import-airframe.",
+              f"# {len(imported)} values come from the file (docs/paparazzi.md); the others are "
+              + (f"those of {args.params}." if args.params else "the embedded defaults.")]
+    header += [f"# note: {n}" for n in notes]
+    write_file_atomic(str(out), cfg.to_toml("\n".join(header)))
+    print(f"wrote {out}: {len(imported)} values imported from {args.airframe}")
+    for n in notes:
+        print(f"  note: {n}")
+    return 0
+
+
+def add_parsers(sub):
+    """Registers `export` and `import-airframe` on the CLI's subparsers."""
+    e = sub.add_parser("export", help="export controller parameters to a Paparazzi airframe file or C header")
+    e.add_argument("params_pos", nargs="?", metavar="PARAMS", help="TOML parameter file (default: embedded)")
+    e.add_argument("--params", help="TOML parameter file (same as PARAMS)")
+    e.add_argument("--format", choices=FORMATS, default="paparazzi", help="output format")
+    e.add_argument("-o", "--output", required=True, help="output file (written atomically)")
+    e.add_argument("--airframe", help="existing airframe XML to merge into (only changed values are edited)")
+    e.add_argument("--name", default="tiltsitter", help="airframe name of a new XML file")
+    e.set_defaults(func=cmd_export)
+
+    i = sub.add_parser("import-airframe", help="read a Paparazzi airframe file into a parameter TOML")
+    i.add_argument("airframe", metavar="AIRFRAME", help="airframe XML file")
+    i.add_argument("-o", "--output", required=True, help="TOML file to write (loadable by --params)")
+    i.add_argument("--params", help="base TOML parameter file (default: embedded)")
+    i.set_defaults(func=cmd_import_airframe)
+
+
+__all__ = ["add_parsers", "cmd_export", "cmd_import_airframe", "ConfigError"]

@@ -1,0 +1,122 @@
+// A Task is the part of an RL environment that the plant does not know: the
+// distribution of initial conditions, the target, the reward and the
+// termination rules. The env owns the simulator and the action mode; the
+// task only reads the simulator. Tasks: Hover, PivotTakeoff, Transition,
+// Waypoints, PivotLanding (tasks.h; definitions in docs/envs.md).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "tiltsitter/math/rng.h"
+#include "tiltsitter/model/params.h"
+#include "tiltsitter/sim/simulator.h"
+
+namespace tiltsitter::envs {
+
+// Why an episode ended (kNone while it runs). Codes are stable: python sees them as int8.
+enum class Termination : std::int8_t {
+  kNone = 0,
+  kSuccess = 1,   // the task's goal reached (PivotLanding, Waypoints end the episode on it)
+  kCrash = 2,     // ground contact the task forbids, or too hard (faster than crash_speed)
+  kAttitude = 3,  // thrust axis tilted beyond max_tilt from up
+  kArena = 4,     // left the arena
+  kDiverged = 5,  // non-finite or absurd state (the simulator blew up)
+  kTimeLimit = 6, // episode_time reached (truncation, not termination)
+};
+const char* TerminationName(Termination t);
+
+// What the task wants at this instant. The observation carries the errors to
+// it; reference-tracking action modes (rates, velocity, residual) read it too.
+struct TaskTarget {
+  Vector3d p_W = Vector3d::Zero();  // m, target position of the CG (NED)
+  Vector3d v_W = Vector3d::Zero();  // m/s, target velocity (air-relative in Transition's forward phase)
+  double yaw = 0.0;                 // rad, target heading
+  bool forward = false;             // true while the task wants forward flight
+};
+
+// Parameters every task has (section of its own in TaskParams::Visit).
+struct CommonTaskParams {
+  double episode_time = 10.0;       // s, truncation
+  double crash_penalty = 100.0;     // -, reward added on a failure termination (subtracted)
+  double crash_speed = 1.5;         // m/s, CG speed above which any ground contact is a crash
+  double max_tilt = 90.0 * kDegToRad;  // rad, thrust axis angle from up that terminates
+  double arena_radius = 10.0;       // m, distance from the arena centre that terminates
+  double w_rate = 0.05;             // 1/(rad/s), reward weight on |w_B|
+  double w_smooth = 0.1;            // -, reward weight on mean squared action change
+  void Visit(ParamVisitor& v);
+};
+
+// Common parameters with a task's own defaults for time (s), tilt limit (deg) and arena (m).
+inline CommonTaskParams CommonDefaults(double episode_time, double max_tilt_deg, double arena_radius) {
+  CommonTaskParams c;
+  c.episode_time = episode_time;
+  c.max_tilt = max_tilt_deg * kDegToRad;
+  c.arena_radius = arena_radius;
+  return c;
+}
+
+// Everything a task reads after an env step.
+struct StepView {
+  const Simulator& sim;
+  const float* action;       // (action_dim) clipped action of this step, in [-1, 1]
+  const float* prev_action;  // (action_dim) clipped action of the previous step
+  int action_dim;
+};
+
+struct Outcome {
+  double reward = 0.0;
+  Termination termination = Termination::kNone;  // kNone: the episode goes on
+  bool success = false;  // the goal criterion holds now (info["is_success"])
+};
+
+class Task {
+ public:
+  virtual ~Task() = default;
+  virtual std::string_view name() const = 0;
+  // Extra observation entries after the common ones (observation.h).
+  virtual int extra_obs_dim() const { return 0; }
+  // Draws the initial condition and the episode's targets from `rng`;
+  // `airframe` is the (possibly randomised) plant of this episode.
+  virtual InitialCondition Reset(Rng& rng, const Airframe& airframe) = 0;
+  // Reward and termination after one env step (updates the task's progress).
+  virtual Outcome Evaluate(const StepView& view) = 0;
+  // Target at the current instant (after Reset / Evaluate).
+  virtual const TaskTarget& target() const = 0;
+  // Writes extra_obs_dim() observation entries (already scaled, see docs/envs.md).
+  virtual void ExtraObservation(const Simulator& sim, float* out) const {}
+  // Centre of the arena (m, NED) for info and rendering.
+  virtual Vector3d arena_center_W() const = 0;
+  // The task's parameters, overridable through task options.
+  virtual void Visit(ParamVisitor& v) = 0;
+  virtual const CommonTaskParams& common() const = 0;
+  virtual std::unique_ptr<Task> Clone() const = 0;
+};
+
+// Names of the tasks in registration order.
+const std::vector<std::string>& TaskNames();
+// New task with default parameters; throws ConfigError naming the valid names.
+std::unique_ptr<Task> MakeTask(std::string_view name);
+
+// ---- helpers shared by the task definitions ----
+
+// Angle (rad) between the thrust axis -z_B and up (-z_W).
+double TiltFromUp(const Quaterniond& q_WB);
+// True when the state is finite and within bounds no flight can reach
+// (|v| < 200 m/s, |w| < 200 rad/s, |p| < 1e4 m).
+bool StateIsSane(const BodyState& s);
+// Mean squared difference of two actions.
+double ActionChange(const StepView& view);
+// Termination checks every task applies, in this order: divergence, ground
+// contact (forbidden when `contact_allowed` is false, otherwise only above
+// crash_speed), tilt beyond max_tilt, distance from `arena_center_W` beyond
+// arena_radius. Returns kNone when none applies.
+Termination CommonTermination(const Simulator& sim, const CommonTaskParams& p, bool contact_allowed,
+                              const Vector3d& arena_center_W);
+// Uniform draw of a vector in a ball of radius r (rejection sampling from the cube).
+Vector3d UniformInBall(Rng& rng, double r);
+
+}  // namespace tiltsitter::envs

@@ -1,0 +1,49 @@
+// A fixed pool of worker threads, created once. ParallelFor(n, fn) runs
+// fn(i) for every i in [0, n) on the workers and the calling thread and
+// returns when all are done; it allocates nothing. Which thread runs which
+// index is not fixed, so fn(i) must only touch data of index i.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace tiltsitter::envs {
+
+class ThreadPool {
+ public:
+  // num_threads >= 1 counts the calling thread: num_threads - 1 workers are started.
+  explicit ThreadPool(int num_threads);
+  ~ThreadPool();
+  ThreadPool(const ThreadPool&) = delete;
+  ThreadPool& operator=(const ThreadPool&) = delete;
+
+  int num_threads() const { return static_cast<int>(workers_.size()) + 1; }
+
+  template <class Fn>
+  void ParallelFor(int n, Fn& fn) {
+    Run(n, [](void* ctx, int i) { (*static_cast<Fn*>(ctx))(i); }, &fn);
+  }
+  void Run(int n, void (*fn)(void*, int), void* ctx);
+
+ private:
+  void WorkerLoop();
+  void Drain();
+
+  std::vector<std::thread> workers_;
+  std::mutex mutex_;
+  std::condition_variable start_cv_, done_cv_;
+  std::uint64_t generation_ = 0;  // bumped per job (under mutex_)
+  int active_ = 0;                // workers still inside the current job (under mutex_)
+  bool stop_ = false;
+  // Current job.
+  void (*fn_)(void*, int) = nullptr;
+  void* ctx_ = nullptr;
+  int n_ = 0;
+  std::atomic<int> next_{0};
+};
+
+}  // namespace tiltsitter::envs

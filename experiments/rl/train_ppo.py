@@ -1,0 +1,135 @@
+#!/usr/bin/env python3
+"""Train Stable-Baselines3 PPO on tiltsitter/Hover-v0 with the C++ vector env.
+
+    python experiments/rl/train_ppo.py --smoke           # a few thousand steps, no files needed
+    python experiments/rl/train_ppo.py                   # default budget (see --timesteps)
+    python experiments/rl/train_ppo.py --timesteps 3e6 --num-envs 32 --out runs/ppo_hover
+
+Needs the optional extra: pip install .[rl]  (stable-baselines3, torch CPU).
+
+Hyperparameters (defaults below): 16 envs x 256 steps per rollout (4096
+samples), 10 epochs of minibatches of 1024, lr 3e-4, gamma 0.99, GAE 0.95,
+clip 0.2, entropy 0, a 2 x 128 tanh MLP for policy and value, observations
+and rewards normalised by VecNormalize. The policy commands the six actuators
+directly ("actuators" mode, the only one available so far; the issue's
+"rates" mode waits for the baseline INDI controller). The episode is the
+Hover task's 10 s in calm air, started within 1 m of the target.
+
+Expected result: not measured yet for a full run. The smoke mode only checks
+that the pipeline runs; compare the printed mean episode return against the
+random-policy return printed at the start (a random policy crashes in well
+under a second; a policy that hovers for the whole 10 s earns about 900).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+import tiltsitter  # noqa: F401  registers the envs
+
+
+def parse_args(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--smoke", action="store_true", help="tiny run (4096 steps) for tests")
+    p.add_argument("--timesteps", type=float, default=1e6, help="total env steps (default 1e6)")
+    p.add_argument("--num-envs", type=int, default=16)
+    p.add_argument("--num-threads", type=int, default=2)
+    p.add_argument("--n-steps", type=int, default=256, help="rollout length per env")
+    p.add_argument("--batch-size", type=int, default=1024)
+    p.add_argument("--lr", type=float, default=3e-4)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--wind", default="calm")
+    p.add_argument("--action-mode", default="actuators")
+    p.add_argument("--out", type=Path, default=Path("runs/ppo_hover"), help="policy, curve and summary go here")
+    return p.parse_args(argv)
+
+
+def random_policy_return(args, episodes=8):
+    env = gym.make("tiltsitter/Hover-v0", action_mode=args.action_mode, wind=args.wind)
+    rng = np.random.default_rng(args.seed)
+    returns = []
+    for k in range(episodes):
+        env.reset(seed=10_000 + k)
+        total, done = 0.0, False
+        while not done:
+            _, r, term, trunc, _ = env.step(rng.uniform(-1, 1, 6).astype(np.float32))
+            total += r
+            done = term or trunc
+        returns.append(total)
+    return float(np.mean(returns))
+
+
+def main(argv=None):
+    args = parse_args(argv)
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+    import torch
+
+    from tiltsitter.envs.sb3 import SB3VecEnv
+
+    if args.smoke:
+        args.timesteps, args.num_envs, args.n_steps, args.batch_size = 4096, 4, 256, 256
+    torch.set_num_threads(max(1, args.num_threads))
+    args.out.mkdir(parents=True, exist_ok=True)
+
+    venv = gym.make_vec("tiltsitter/Hover-v0", num_envs=args.num_envs, vectorization_mode="vector_entry_point",
+                        num_threads=args.num_threads, action_mode=args.action_mode, wind=args.wind)
+    env = VecNormalize(VecMonitor(SB3VecEnv(venv, seed=args.seed)), norm_obs=True, norm_reward=True, gamma=0.99)
+
+    baseline = random_policy_return(args)
+    print(f"random policy: mean episode return {baseline:.1f}", flush=True)
+
+    curve = []
+
+    class Progress(BaseCallback):
+        def _on_rollout_end(self):
+            eps = [e["r"] for e in self.model.ep_info_buffer]
+            lens = [e["l"] for e in self.model.ep_info_buffer]
+            if eps:
+                curve.append((self.num_timesteps, float(np.mean(eps)), float(np.mean(lens))))
+                print(f"steps {self.num_timesteps:>9d}  return {np.mean(eps):8.1f}  length {np.mean(lens):6.1f}  "
+                      f"({time.time() - t0:.0f} s)", flush=True)
+
+        def _on_step(self):
+            return True
+
+    model = PPO("MlpPolicy", env, n_steps=args.n_steps, batch_size=args.batch_size, n_epochs=10,
+                learning_rate=args.lr, gamma=0.99, gae_lambda=0.95, clip_range=0.2, ent_coef=0.0,
+                policy_kwargs=dict(net_arch=[128, 128], activation_fn=torch.nn.Tanh), seed=args.seed,
+                device="cpu", verbose=0)
+    t0 = time.time()
+    model.learn(total_timesteps=int(args.timesteps), callback=Progress())
+    elapsed = time.time() - t0
+
+    model.save(args.out / "policy")
+    env.save(str(args.out / "vecnormalize.pkl"))
+    summary = dict(timesteps=int(model.num_timesteps), seconds=elapsed, random_return=baseline,
+                   final_return=curve[-1][1] if curve else None, curve=curve, args={k: str(v) for k, v in
+                                                                                    vars(args).items()})
+    (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
+    if curve:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+        fig = Figure(figsize=(6, 3.5))
+        FigureCanvasAgg(fig)
+        ax = fig.add_subplot(1, 1, 1)
+        c = np.array(curve)
+        ax.plot(c[:, 0], c[:, 1], label="PPO")
+        ax.axhline(baseline, color="0.5", ls="--", label="random policy")
+        ax.set_xlabel("env steps")
+        ax.set_ylabel("mean episode return")
+        ax.legend()
+        fig.tight_layout()
+        fig.savefig(args.out / "learning_curve.png", dpi=100)
+    print(f"done: {model.num_timesteps} steps in {elapsed:.0f} s; saved to {args.out}", flush=True)
+    return summary
+
+
+if __name__ == "__main__":
+    main()

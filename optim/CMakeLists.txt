@@ -1,0 +1,9 @@
+# tiltsitter::optim: tuning, calibration and firmware export/import.
+# pugixml (Debian libpugixml-dev): the parser reports the byte offset of every
+# element, which the airframe merge needs to edit the original text in place.
+find_package(pugixml REQUIRED)
+file(GLOB _optim_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cc)
+add_library(tiltsitter_optim STATIC ${_optim_sources})
+add_library(tiltsitter::optim ALIAS tiltsitter_optim)
+target_include_directories(tiltsitter_optim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(tiltsitter_optim PUBLIC tiltsitter::core PRIVATE pugixml::pugixml)

@@ -1,0 +1,398 @@
+// Paparazzi export / import / merge: conventions against the reference
+// airframe, round trips, DTD validity, the C header against the simulator's
+// schedule, and clear errors on bad input.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "tiltsitter/control/schedule.h"
+#include "tiltsitter/model/config_io.h"
+#include "tiltsitter/optim/paparazzi.h"
+
+namespace tiltsitter::paparazzi {
+namespace {
+
+namespace fs = std::filesystem;
+const fs::path kRefDir = "/work/shared/reference/paparazzi";
+// Conversions go through 15 significant decimal digits (Round15) in both directions.
+constexpr double kRel = 1e-12;
+
+bool Near(double a, double b) { return std::abs(a - b) <= kRel * std::max({1.0, std::abs(a), std::abs(b)}); }
+
+std::string ReadRef(const std::string& name) {
+  std::ifstream in(kRefDir / name, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+#define SKIP_WITHOUT_REF()                                                                   \
+  if (!fs::exists(kRefDir / "example_airframe.xml"))                                       \
+  GTEST_SKIP() << "reference airframe absent: " << (kRefDir / "example_airframe.xml")
+
+fs::path TmpDir() {
+  fs::path d = fs::temp_directory_path() / ("tiltsitter_optim_test_" + std::to_string(::getpid()));
+  fs::create_directories(d);
+  return d;
+}
+
+void WriteFile(const fs::path& p, const std::string& s) {
+  std::ofstream out(p, std::ios::binary);
+  out << s;
+}
+
+// Every scalar of the flattened config, by path.
+std::map<std::string, FlatField> Fields(SimConfig c) {
+  std::map<std::string, FlatField> m;
+  for (auto& f : FlattenParams(c)) m[f.path] = f;
+  return m;
+}
+
+std::map<std::string, std::vector<double>> DefineMap(const SimConfig& c) {
+  std::map<std::string, std::vector<double>> m;
+  for (const auto& d : FirmwareDefines(c)) m[d.name] = d.CodeValues();
+  return m;
+}
+
+SimConfig TunedConfig() {
+  SimConfig c;
+  auto& p = c.controller;
+  p.indi.ref_err_q = 123.5;
+  p.indi.ref_rate_p = 9.25;
+  p.indi.max_rate_r = 80 * kDegToRad;
+  p.indi.wv = {20, 15, 0.2, 2};
+  p.indi.wu_thrust = 0.002;
+  p.indi.rate = 400;
+  p.model.mass = 0.5;
+  p.model.iyy = 0.0035;
+  p.model.servo_tau = 0.004;
+  p.model.servo_rate = 10.0;
+  p.model.max_tilt = p.model.max_elevon = 60 * kDegToRad;
+  p.elevon_eff.pitch_hover = 14.2;
+  p.elevon_eff.yaw_fwd = 27.5;
+  p.pivot.k1 = 2.0;
+  p.pivot.k2 = 5.0;
+  p.pivot.weight_tilt = 50 * kDegToRad;
+  p.guidance.pos_gain = 0.8;
+  p.guidance.wu = {1.5, 2.0, 0.5};
+  p.nav.descend_speed = 1.1;
+  p.schedule.smoothing = 0.01;
+  p.schedule.table_step = 2.0 * kDegToRad;
+  p.schedule.tilt.shape = "smoothstep";
+  p.schedule.tilt.center = -55 * kDegToRad;
+  p.schedule.tilt.log10_hover = -2.5;
+  p.schedule.elevon.shape = "pchip";
+  p.schedule.elevon.knots = 5;
+  p.schedule.elevon.knot_pitch = {-85 * kDegToRad, -70 * kDegToRad, -55 * kDegToRad, -45 * kDegToRad,
+                                  -30 * kDegToRad, 0, 0, 0};
+  p.schedule.elevon.knot_log10_w = {-3, -2, -0.5, -0.1, 0, 0, 0, 0};
+  c.airframe.rotor.k1 = 6e-8;
+  return c;
+}
+
+TEST(Paparazzi, G1SignsMatchTheReferenceAirframe) {
+  SKIP_WITHOUT_REF();
+  // The reference's G1 (flight-tuned magnitudes) fixes the firmware's sign conventions.
+  const auto ref = ImportAirframe(ReadRef("example_airframe.xml"), "ref.xml", SimConfig{});
+  const auto g1 = FirmwareG1(SimConfig{});
+  const double ref_g1[4][6] = {{0.0, 0.0, -12.7, 12.7, 0.0, 0.0},
+                               {7.3, 7.3, 0.0, 0.0, -1.5, 1.5},
+                               {-2.9, 2.9, 0.0, 0.0, -1.8, -1.8},
+                               {0.0, 0.0, -0.8, -0.8, 0.0, 0.0}};
+  for (int r = 0; r < 4; ++r)
+    for (int f = 0; f < 6; ++f) {
+      if (ref_g1[r][f] == 0.0) {
+        EXPECT_NEAR(g1[r][f], 0.0, 1e-9) << r << "," << f;
+      } else {
+        EXPECT_EQ(std::signbit(g1[r][f]), std::signbit(ref_g1[r][f])) << r << "," << f;
+        // Same order of magnitude as the flight-tuned values (the model is not tuned to them).
+        EXPECT_LT(std::abs(std::log(std::abs(g1[r][f] / ref_g1[r][f]))), std::log(2.5)) << r << "," << f;
+      }
+    }
+}
+
+TEST(Paparazzi, G1ElevonColumnsAreTheHoverElevonEffectiveness) {
+  // Independent: G_E25 per rad times rad per PPRZ times 1000.
+  SimConfig c;
+  const double M = c.controller.model.max_tilt / kPprzMax;
+  const auto g1 = FirmwareG1(c);
+  EXPECT_TRUE(Near(g1[1][5], c.controller.elevon_eff.pitch_hover * M * 1000));
+  EXPECT_TRUE(Near(g1[1][4], -c.controller.elevon_eff.pitch_hover * M * 1000));
+  EXPECT_TRUE(Near(g1[2][4], -c.controller.elevon_eff.yaw_hover * M * 1000));
+  // Roll by a motor: b / Ixx times dT/dx at hover (T = K1 x^2 + K2 x + K3 = m g / 2).
+  const auto& r = c.airframe.rotor;
+  const double t = 0.5 * c.controller.model.mass * kGravity;
+  const double x = (-r.k2 + std::sqrt(r.k2 * r.k2 - 4 * r.k1 * (r.k3 - t))) / (2 * r.k1);
+  const double slope = 2 * r.k1 * x + r.k2;
+  EXPECT_NEAR(g1[0][3], c.controller.model.arm_y / c.controller.model.ixx * slope * 1000, 1e-6);
+  EXPECT_NEAR(g1[3][2], -slope / c.controller.model.mass * 1000, 1e-6);
+}
+
+TEST(Paparazzi, RoundTripExportImportEqualsTheParameters) {
+  const SimConfig p = TunedConfig();
+  const std::string xml = ExportAirframeXml(p);
+  const auto back = ImportAirframe(xml, "export.xml", SimConfig{});
+  auto a = Fields(p), b = Fields(back.config);
+  ASSERT_GT(back.imported.size(), 50u);
+  int compared = 0;
+  for (const auto& path : back.imported) {
+    // Imported paths name TOML keys; the flattened map uses the same names.
+    ASSERT_TRUE(a.count(path)) << path;
+    if (!a[path].text.empty() || !b[path].text.empty()) {
+      EXPECT_EQ(a[path].text, b[path].text) << path;
+    } else {
+      EXPECT_TRUE(Near(a[path].value, b[path].value)) << path << ": " << a[path].value << " vs " << b[path].value;
+    }
+    ++compared;
+  }
+  EXPECT_GT(compared, 50);
+  // The knots of the pchip curve (imported as a group).
+  for (int i = 0; i < 5; ++i) {
+    EXPECT_TRUE(Near(back.config.controller.schedule.elevon.knot_pitch[i], p.controller.schedule.elevon.knot_pitch[i]));
+    EXPECT_EQ(back.config.controller.schedule.elevon.knot_log10_w[i], p.controller.schedule.elevon.knot_log10_w[i]);
+  }
+  // And the whole export is reproduced from the imported parameters.
+  auto da = DefineMap(p), db = DefineMap(back.config);
+  for (const auto& [name, v] : da) {
+    ASSERT_EQ(v.size(), db[name].size()) << name;
+    for (size_t i = 0; i < v.size(); ++i) EXPECT_TRUE(Near(v[i], db[name][i])) << name << "[" << i << "]";
+  }
+}
+
+TEST(Paparazzi, ImportsTheReferenceAirframeInSi) {
+  SKIP_WITHOUT_REF();
+  const auto r = ImportAirframe(ReadRef("example_airframe.xml"), "ref.xml", SimConfig{});
+  const auto& c = r.config.controller;
+  EXPECT_EQ(c.model.mass, 0.4561);
+  EXPECT_EQ(c.model.ixx, 0.0072);
+  EXPECT_EQ(c.indi.ref_err_q, 90.0);
+  EXPECT_EQ(c.pivot.l1, 0.23);
+  EXPECT_EQ(c.pivot.l2, 0.16);
+  EXPECT_EQ(c.indi.rate, 500.0);
+  EXPECT_TRUE(Near(c.model.max_tilt, 0.0001148 * 9600));
+  EXPECT_TRUE(Near(c.indi.max_rate_q, 100.0 * kDegToRad));
+  EXPECT_TRUE(Near(c.model.servo_tau, 1.0 / 51.0));
+  EXPECT_TRUE(Near(c.model.motor_tau, 1.0 / 23.3));
+  EXPECT_TRUE(Near(c.model.servo_rate, 250 * 0.0001148 * 500));
+  EXPECT_TRUE(Near(c.elevon_eff.pitch_hover, 1.5 / 1000 / 0.0001148));  // about the paper's 13.10
+  EXPECT_NEAR(c.elevon_eff.pitch_hover, 13.10, 0.1);
+  EXPECT_NEAR(c.elevon_eff.yaw_hover, 15.72, 0.1);
+  EXPECT_NEAR(c.elevon_eff.pitch_fwd, 21.83, 0.1);
+  EXPECT_EQ(c.guidance.pos_gain, 0.6);
+  EXPECT_EQ(c.guidance.fwd_sideslip_gain, 0.06);
+  EXPECT_EQ(c.nav.descend_speed, 0.8);
+  EXPECT_EQ(c.schedule.smoothing, 0.005);
+  EXPECT_EQ(r.config.airframe.rotor.k3, 0.1486);
+  // The reference pivot gains are underdamped: reported, imported with the same stiffness.
+  bool noted = false;
+  for (const auto& n : r.notes) noted |= n.find("PIVOT_GAIN_Q") != std::string::npos && n.find("underdamped") != std::string::npos;
+  EXPECT_TRUE(noted);
+  EXPECT_TRUE(Near(PivotInertia(r.config) * c.pivot.k1 * c.pivot.k2, 0.77));
+}
+
+TEST(Paparazzi, ExportOfTheImportedReferenceReproducesItsSupportedDefines) {
+  SKIP_WITHOUT_REF();
+  const auto r = ImportAirframe(ReadRef("example_airframe.xml"), "ref.xml", SimConfig{});
+  const auto d = DefineMap(r.config);
+  const std::map<std::string, std::vector<double>> ref = {
+      {"STABILIZATION_INDI_REF_ERR_P", {80}}, {"STABILIZATION_INDI_REF_ERR_Q", {90}},
+      {"STABILIZATION_INDI_REF_RATE_R", {8}}, {"STABILIZATION_INDI_MAX_P", {100 * kDegToRad}},
+      {"STABILIZATION_INDI_ACT_FREQ", {51, 51, 23.3, 23.3, 51, 51}},
+      {"STABILIZATION_INDI_ACT_RATE_LIMIT", {250, 250, 9600, 9600, 250, 250}},
+      {"STABILIZATION_INDI_ACT_IS_SERVO", {1, 1, 0, 0, 1, 1}},
+      {"STABILIZATION_INDI_WLS_PRIORITIES", {10, 10, 0.1, 1}},
+      {"STABILIZATION_INDI_WLS_WU", {0.001, 0.001, 0.001, 0.001, 1, 1}},
+      {"STABILIZATION_INDI_G2", {0, 0, 0, 0, 0, 0}},
+      {"STABILIZATION_INDI_WU_ALPHA", {0.005}}, {"STABILIZATION_INDI_L1", {0.23}}, {"STABILIZATION_INDI_L2", {0.16}},
+      {"STABILIZATION_INDI_WEIGHT_T", {8.56}}, {"STABILIZATION_INDI_WEIGHT_S", {1.0}},
+      {"STABILIZATION_INDI_PIVOT_GAIN_THETA", {0.77}},
+      {"CTRL_EFF_CALC_MASS", {0.4561}}, {"CTRL_EFF_CALC_I_YY", {0.0031}}, {"CTRL_EFF_CALC_K1", {5e-8}},
+      {"CTRL_EFF_CALC_K2", {0.0003}}, {"CTRL_EFF_CALC_K3", {0.1486}}, {"CTRL_EFF_CALC_MAPPING", {0.0001148}},
+      {"CTRL_EFF_CALC_Y_DIST", {0.16}}, {"CTRL_EFF_CALC_Z_DIST", {0.075}},
+      {"CTRL_EFF_CALC_PITCH_EFF_AT_60", {2.5}}, {"CTRL_EFF_CALC_YAW_EFF_AT_60", {3.0}},
+      {"GUIDANCE_INDI_POS_GAIN", {0.6}}, {"GUIDANCE_INDI_SPEED_GAINZ", {2.8}},
+      {"GUIDANCE_INDI_HEADING_BANK_GAIN", {15}}, {"GUIDANCE_INDI_MAX_AIRSPEED", {16}},
+      {"GUIDANCE_INDI_PITCH_LIFT_EFF", {0.12}}, {"GUIDANCE_INDI_FILTER_CUTOFF", {1.0}},
+      {"FWD_SIDESLIP_GAIN", {0.06}}, {"NAV_CLIMB_VSPEED", {1.5}}, {"NAV_DESCEND_VSPEED", {-0.8}},
+      {"PERIODIC_FREQUENCY", {500}}};
+  for (const auto& [name, v] : ref) {
+    ASSERT_TRUE(d.count(name)) << name;
+    ASSERT_EQ(d.at(name).size(), v.size()) << name;
+    for (size_t i = 0; i < v.size(); ++i) EXPECT_TRUE(Near(d.at(name)[i], v[i])) << name << "[" << i << "] = " << d.at(name)[i];
+  }
+  // Elevon columns of G1 too.
+  EXPECT_TRUE(Near(d.at("STABILIZATION_INDI_G1_PITCH")[4], -1.5));
+  EXPECT_TRUE(Near(d.at("STABILIZATION_INDI_G1_PITCH")[5], 1.5));
+  EXPECT_TRUE(Near(d.at("STABILIZATION_INDI_G1_YAW")[4], -1.8));
+  EXPECT_TRUE(Near(d.at("STABILIZATION_INDI_G1_YAW")[5], -1.8));
+}
+
+TEST(Paparazzi, ExportedAndMergedFilesValidateAgainstTheDtd) {
+  const fs::path dtd = kRefDir / "airframe.dtd";
+  if (!fs::exists(dtd)) GTEST_SKIP() << "airframe.dtd absent: " << dtd;
+  if (std::system("command -v xmllint >/dev/null 2>&1") != 0) GTEST_SKIP() << "xmllint not installed (libxml2-utils)";
+  const fs::path dir = TmpDir();
+  WriteFile(dir / "export.xml", ExportAirframeXml(TunedConfig()));
+  const std::string cmd = "xmllint --noout --dtdvalid " + dtd.string() + " ";
+  EXPECT_EQ(std::system((cmd + (dir / "export.xml").string()).c_str()), 0);
+  if (fs::exists(kRefDir / "example_airframe.xml")) {
+    WriteFile(dir / "merged.xml", MergeAirframe(ReadRef("example_airframe.xml"), "ref.xml", TunedConfig()).text);
+    EXPECT_EQ(std::system((cmd + (dir / "merged.xml").string()).c_str()), 0);
+  }
+  fs::remove_all(dir);
+}
+
+TEST(Paparazzi, MergeChangesOnlyValuesAndIsIdempotent) {
+  SKIP_WITHOUT_REF();
+  const std::string ref = ReadRef("example_airframe.xml");
+  const auto imported = ImportAirframe(ref, "ref.xml", SimConfig{}).config;
+  SimConfig tuned = imported;
+  tuned.controller.indi.ref_err_q = 100.0;
+  const auto m = MergeAirframe(ref, "ref.xml", tuned);
+  // REF_ERR_Q changed in place: the line differs only inside the value attribute.
+  EXPECT_NE(m.text.find("<define name=\"REF_ERR_Q\" value=\"100\"/> <!-- was 100 105 110-->"), std::string::npos);
+  bool reported = false;
+  for (const auto& c : m.changes) reported |= c.find("STABILIZATION_INDI_REF_ERR_Q: 90 -> 100") != std::string::npos;
+  EXPECT_TRUE(reported);
+  // Merging the same parameters again changes nothing.
+  const auto again = MergeAirframe(m.text, "merged.xml", tuned);
+  EXPECT_TRUE(again.changes.empty()) << again.changes.front();
+  EXPECT_EQ(again.text, m.text);
+  // And the merged file imports to the merged parameters.
+  const auto back = ImportAirframe(m.text, "merged.xml", SimConfig{});
+  EXPECT_EQ(back.config.controller.indi.ref_err_q, 100.0);
+  // Line by line: every original line is kept, except define lines whose value attribute changed;
+  // the other merged lines are added define elements.
+  auto lines = [](const std::string& s) {
+    std::vector<std::string> v;
+    std::stringstream ss(s);
+    std::string l;
+    while (std::getline(ss, l)) v.push_back(l);
+    return v;
+  };
+  auto strip_value = [](std::string l) {
+    const size_t a = l.find("value=\"");
+    if (a == std::string::npos) return l;
+    const size_t b = l.find('"', a + 7);
+    return l.erase(a, b - a + 1);
+  };
+  const auto o = lines(ref), n = lines(m.text);
+  size_t i = 0, j = 0, changed = 0, added = 0;
+  while (i < o.size() && j < n.size()) {
+    if (o[i] == n[j]) {
+      ++i, ++j;
+    } else if (strip_value(o[i]) == strip_value(n[j]) && o[i].find("<define") != std::string::npos) {
+      ++i, ++j, ++changed;
+    } else {
+      ASSERT_TRUE(n[j].find("<define") != std::string::npos || n[j].find("section") != std::string::npos ||
+                  n[j].empty())
+          << "unexpected merged line " << j + 1 << ": " << n[j] << "\noriginal line " << i + 1 << ": " << o[i];
+      ++j, ++added;
+    }
+  }
+  EXPECT_EQ(i, o.size());
+  EXPECT_GT(changed, 0u);
+  EXPECT_GT(added, 0u);
+}
+
+TEST(Paparazzi, CHeaderCompilesAndMatchesTheSimulatorBitwise) {
+  if (std::system("command -v gcc >/dev/null 2>&1") != 0) GTEST_SKIP() << "gcc not installed";
+  SimConfig c = TunedConfig();  // smoothstep tilt, pchip elevon
+  const fs::path dir = TmpDir();
+  WriteFile(dir / "params.h", ExportCHeader(c));
+  WriteFile(dir / "main.c",
+            "#include <stdio.h>\n#include <stdlib.h>\n#include \"params.h\"\n"
+            "int main(int argc, char **argv) {\n  int i;\n  (void)argc;\n"
+            "  for (i = 1; i < argc; ++i) { double p = strtod(argv[i], 0);\n"
+            "    printf(\"%a %a\\n\", tiltsitter_tilt_weight(p), tiltsitter_elevon_weight(p)); }\n  return 0;\n}\n");
+  const std::string exe = (dir / "eval").string();
+  ASSERT_EQ(std::system(("gcc -std=c99 -pedantic -Wall -Wextra -Werror -O2 -o " + exe + " " +
+                         (dir / "main.c").string()).c_str()), 0);
+  const WeightSchedule ws(c.controller.schedule);
+  // The whole pitch range and beyond, including breakpoints and the ends.
+  std::vector<double> pitches;
+  for (double deg = -180.0; deg <= 180.0; deg += 0.37) pitches.push_back(deg * kDegToRad);
+  for (double p : ws.breakpoints()) pitches.push_back(p);
+  std::string args;
+  char buf[64];
+  for (double p : pitches) {
+    std::snprintf(buf, sizeof buf, " %a", p);
+    args += buf;
+  }
+  FILE* f = ::popen((exe + args).c_str(), "r");
+  ASSERT_NE(f, nullptr);
+  size_t k = 0;
+  double wt, we;
+  char a[64], b[64];
+  while (std::fscanf(f, "%63s %63s", a, b) == 2) {
+    wt = std::strtod(a, nullptr);
+    we = std::strtod(b, nullptr);
+    ASSERT_LT(k, pitches.size());
+    EXPECT_EQ(wt, ws.TiltWeight(pitches[k])) << pitches[k];
+    EXPECT_EQ(we, ws.ElevonWeight(pitches[k])) << pitches[k];
+    ++k;
+  }
+  ::pclose(f);
+  EXPECT_EQ(k, pitches.size());
+  fs::remove_all(dir);
+}
+
+// Error: message must name the file, the line and the element; nothing else checked here.
+void ExpectImportError(const std::string& xml, const std::vector<std::string>& needles) {
+  try {
+    ImportAirframe(xml, "bad.xml", SimConfig{});
+    ADD_FAILURE() << "expected ConfigError for\n" << xml;
+  } catch (const ConfigError& e) {
+    for (const auto& n : needles) EXPECT_NE(std::string(e.what()).find(n), std::string::npos) << e.what() << " lacks " << n;
+  }
+}
+
+TEST(Paparazzi, BadAirframesGiveClearErrors) {
+  const std::string good = ExportAirframeXml(SimConfig{});
+  auto replace = [&](const std::string& from, const std::string& to) {
+    std::string s = good;
+    const size_t p = s.find(from);
+    EXPECT_NE(p, std::string::npos) << from;
+    return s.replace(p, from.size(), to);
+  };
+  ExpectImportError("<airframe>\n<section name=\"X\">\n</airframe>\n", {"bad.xml:", "malformed XML"});
+  ExpectImportError(replace("name=\"CONTROL_EFFECTIVENESS\"", "name=\"CONTROL_EFF\""),
+                    {"bad.xml", "missing section", "CONTROL_EFFECTIVENESS"});
+  ExpectImportError(replace("name=\"REF_ERR_Q\" value=\"90\"", "name=\"REF_ERR_Q\" value=\"fast\""),
+                    {"bad.xml:", "STABILIZATION_INDI_REF_ERR_Q", "fast", "not a number"});
+  ExpectImportError(replace("name=\"REF_ERR_Q\" value=\"90\"", "name=\"REF_ERR_Q\" value=\"nan\""),
+                    {"STABILIZATION_INDI_REF_ERR_Q", "NaN"});
+  ExpectImportError(replace("name=\"ACT_IS_SERVO\" value=\"{1, 1, 0, 0, 1, 1}\"",
+                            "name=\"ACT_IS_SERVO\" value=\"{1, 1, 0, 0, 1}\""),
+                    {"STABILIZATION_INDI_ACT_IS_SERVO", "array of 6", "got 5"});
+  ExpectImportError(replace("name=\"ACT_IS_SERVO\" value=\"{1, 1, 0, 0, 1, 1}\"",
+                            "name=\"ACT_IS_SERVO\" value=\"{1, 0, 1, 0, 1, 1}\""),
+                    {"ACT_IS_SERVO", "tilt_L, tilt_R, motor_R"});
+  ExpectImportError(replace("</airframe>",
+                            "<section name=\"SIMULATOR\" prefix=\"NPS_\"><define name=\"ACTUATOR_NAMES\" "
+                            "value=\"tilt_left, tilt_right, mot_right, mot_left, flap, ele_right\" type=\"string[]\"/>"
+                            "</section></airframe>"),
+                    {"bad.xml:", "unknown actuator 'flap'"});
+  ExpectImportError(replace("name=\"MASS\" value=\"0.4561\"", "name=\"MASS\" value=\"-1\""),
+                    {"CTRL_EFF_CALC_MASS", "-1", "> 0"});
+  // Line numbers: the value error names the define's line.
+  const std::string bad = replace("name=\"REF_ERR_Q\" value=\"90\"", "name=\"REF_ERR_Q\" value=\"x\"");
+  const size_t at = bad.find("name=\"REF_ERR_Q\"");
+  const int line = 1 + static_cast<int>(std::count(bad.begin(), bad.begin() + at, '\n'));
+  ExpectImportError(bad, {"bad.xml:" + std::to_string(line) + ":"});
+}
+
+TEST(Paparazzi, ExportRejectsUnrepresentableParameters) {
+  SimConfig c;
+  c.controller.model.max_elevon = 50 * kDegToRad;
+  EXPECT_THROW(FirmwareDefines(c), ConfigError);
+}
+
+}  // namespace
+}  // namespace tiltsitter::paparazzi

@@ -1,0 +1,223 @@
+"""Gymnasium contract of the tiltsitter envs: check_env, make_vec, next-step
+autoreset, determinism across thread counts, validation of actions and kwargs."""
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import tiltsitter
+from tiltsitter.envs import TASKS, TiltsitterEnv, TiltsitterVectorEnv
+
+IDS = [f"tiltsitter/{t}-v0" for t in TASKS]
+
+
+def test_every_task_is_registered():
+    assert set(TASKS) == {"Hover", "PivotTakeoff", "Transition", "Waypoints", "PivotLanding"}
+    for env_id in IDS:
+        assert env_id in gym.registry
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_check_env_passes_without_warnings(env_id):
+    env = gym.make(env_id, action_mode="actuators")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped)
+    assert isinstance(env.unwrapped, TiltsitterEnv)
+    env.close()
+
+
+def test_render_returns_an_rgb_frame():
+    env = gym.make("tiltsitter/Hover-v0", render_mode="rgb_array")
+    env.reset(seed=0)
+    first = env.render()
+    for _ in range(30):
+        env.step(np.zeros(6, dtype=np.float32))
+    frame = env.render()
+    assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
+    assert not np.array_equal(first, frame)  # the aircraft moved
+    env.close()
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_make_vec_matches_single_envs_for_any_thread_count(task):
+    n, steps = 3, 300
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1.1, 1.1, size=(steps, n, 6)).astype(np.float32)
+
+    def run_vec(threads):
+        venv = gym.make_vec(f"tiltsitter/{task}-v0", num_envs=n, vectorization_mode="vector_entry_point",
+                            num_threads=threads)
+        assert isinstance(venv, TiltsitterVectorEnv)
+        assert venv.metadata["autoreset_mode"] == gym.vector.AutoresetMode.NEXT_STEP
+        obs, _ = venv.reset(seed=11)
+        out = [obs.copy()]
+        rewards = []
+        for k in range(steps):
+            obs, r, term, trunc, info = venv.step(actions[k])
+            assert venv.single_observation_space.contains(obs[0])
+            assert venv.observation_space.contains(obs)
+            out.append(obs.copy())
+            rewards.append(r.copy())
+        venv.close()
+        return np.array(out), np.array(rewards)
+
+    def run_singles():
+        envs = [gym.make(f"tiltsitter/{task}-v0") for _ in range(n)]
+        obs = [e.reset(seed=11 + i)[0] for i, e in enumerate(envs)]
+        out, rewards, pending = [np.array(obs)], [], [False] * n
+        for k in range(steps):
+            row_o, row_r = [], []
+            for i, e in enumerate(envs):
+                if pending[i]:
+                    o, _ = e.reset()
+                    r, pending[i] = 0.0, False
+                else:
+                    o, r, te, tr, _ = e.step(actions[k, i])
+                    pending[i] = te or tr
+                row_o.append(o)
+                row_r.append(r)
+            out.append(np.array(row_o))
+            rewards.append(np.array(row_r))
+        return np.array(out), np.array(rewards)
+
+    o1, r1 = run_vec(1)
+    o2, r2 = run_vec(2)
+    os_, rs = run_singles()
+    assert np.array_equal(o1, o2) and np.array_equal(r1, r2)
+    assert np.array_equal(o1, os_) and np.array_equal(r1, rs)
+
+
+def test_next_step_autoreset():
+    venv = TiltsitterVectorEnv(num_envs=2, task="Hover", num_threads=2, task_options={"episode_time": 0.05})
+    venv.reset(seed=5)
+    act = np.zeros((2, 6), dtype=np.float32)
+    for _ in range(4):
+        _, _, term, trunc, _ = venv.step(act)
+        assert not trunc.any() and not term.any()
+    obs, r, term, trunc, info = venv.step(act)
+    assert trunc.all() and not term.any()
+    assert [tiltsitter.envs.TERMINATION_NAMES[c] for c in info["termination"]] == ["time_limit"] * 2
+    # The reset step: reset observation, reward 0, not done, action ignored.
+    obs, r, term, trunc, info = venv.step(np.full((2, 6), 0.9, dtype=np.float32))
+    assert (r == 0).all() and not term.any() and not trunc.any()
+    assert (info["t"] == 0).all()
+    single = gym.make("tiltsitter/Hover-v0", task_options={"episode_time": 0.05})
+    single.reset(seed=5)
+    second, _ = single.reset()
+    assert np.array_equal(obs[0], second)
+
+
+def test_returned_views_stay_valid_for_one_more_call():
+    venv = TiltsitterVectorEnv(num_envs=2, task="Hover", num_threads=1)
+    obs0, _ = venv.reset(seed=0)
+    kept = obs0.copy()
+    obs1, *_ = venv.step(np.zeros((2, 6), dtype=np.float32))
+    assert np.array_equal(obs0, kept)  # still the reset observation
+    assert not np.shares_memory(obs0, obs1)
+    copied = TiltsitterVectorEnv(num_envs=2, task="Hover", copy=True)
+    a, _ = copied.reset(seed=0)
+    b, *_ = copied.step(np.zeros((2, 6), dtype=np.float32))
+    c, *_ = copied.step(np.zeros((2, 6), dtype=np.float32))
+    assert not np.shares_memory(a, c)
+
+
+def test_reset_mask_resets_only_the_masked_envs():
+    venv = TiltsitterVectorEnv(num_envs=3, task="Hover")
+    venv.reset(seed=1)
+    stepped, *_ = venv.step(np.zeros((3, 6), dtype=np.float32))
+    stepped = stepped.copy()
+    obs, info = venv.reset(options={"reset_mask": np.array([False, True, False])})
+    assert np.array_equal(obs[0], stepped[0]) and np.array_equal(obs[2], stepped[2])
+    assert not np.array_equal(obs[1], stepped[1])
+    assert info["t"][1] == 0 and info["t"][0] > 0
+
+
+def test_invalid_actions_raise_clear_errors():
+    env = gym.make("tiltsitter/Hover-v0")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"shape \(6,\)"):
+        env.step(np.zeros(5, dtype=np.float32))
+    with pytest.raises(ValueError, match=r"action\[2\] = nan"):
+        env.step(np.array([0, 0, np.nan, 0, 0, 0]))
+    _, _, _, _, info = env.step(np.array([0, 0, 0, 0, 0, 2.0]))
+    assert info["action_clipped"]
+    venv = gym.make_vec("tiltsitter/Hover-v0", num_envs=4, vectorization_mode="vector_entry_point")
+    venv.reset(seed=0)
+    a = np.zeros((4, 6), dtype=np.float32)
+    a[3, 1] = np.inf
+    with pytest.raises(ValueError, match="env 3"):
+        venv.step(a)
+    with pytest.raises(ValueError, match=r"shape \(4, 6\)"):
+        venv.step(np.zeros((3, 6)))
+    _, _, _, _, info = venv.step(np.full((4, 6), -1.5))
+    assert info["action_clipped"].all()
+
+
+@pytest.mark.parametrize("kwargs, error, match", [
+    ({"action_mode": "rates"}, ValueError, "available modes: 'actuators'"),
+    ({"action_mode": "joystick"}, ValueError, "unknown"),
+    ({"control_rate": 300}, ValueError, "whole number"),
+    ({"control_rate": -1}, ValueError, "positive"),
+    ({"wind": "hurricane"}, ValueError, "hurricane"),
+    ({"task_options": {"altitud": 3}}, ValueError, "valid keys"),
+    ({"task_options": {"altitude": -3}}, ValueError, "altitude = -3"),
+    ({"domain_randomization": {"mass": 2.0}}, ValueError, "mass = 2"),
+    ({"domain_randomization": {"wind_presets": ["nope"]}}, ValueError, "nope"),
+    ({"domain_randomization": "yes"}, TypeError, "domain_randomization"),
+    ({"observation_source": "camera"}, ValueError, "observation_source"),
+    ({"no_such_kwarg": 1}, TypeError, "no_such_kwarg"),
+])
+def test_bad_kwargs_raise(kwargs, error, match):
+    with pytest.raises(error, match=match):
+        gym.make("tiltsitter/Hover-v0", **kwargs)
+
+
+def test_bad_render_mode_raises():
+    with pytest.raises(ValueError, match="render_mode"):
+        TiltsitterEnv("Hover", render_mode="ansi")
+    with pytest.raises(ValueError, match="does not render"):
+        TiltsitterVectorEnv(num_envs=2, render_mode="rgb_array")
+
+
+def test_bad_vector_kwargs_raise():
+    with pytest.raises(ValueError, match="num_threads"):
+        gym.make_vec("tiltsitter/Hover-v0", num_envs=2, vectorization_mode="vector_entry_point", num_threads=0)
+    with pytest.raises(ValueError, match="num_envs"):
+        TiltsitterVectorEnv(num_envs=0)
+    venv = TiltsitterVectorEnv(num_envs=2)
+    with pytest.raises(ValueError, match="reset_mask"):
+        venv.reset(options={"reset_mask": [1, 0]})
+    with pytest.raises(ValueError, match="only 'reset_mask'"):
+        venv.reset(options={"target": 1})
+
+
+def test_control_rate_sets_the_step_length():
+    env = gym.make("tiltsitter/Hover-v0", control_rate=50)
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.zeros(6, dtype=np.float32))
+    assert info["t"] == pytest.approx(0.02)
+    assert env.unwrapped.metadata["render_fps"] == 50
+
+
+def test_domain_randomization_changes_the_plant_per_episode():
+    env = gym.make("tiltsitter/Hover-v0", domain_randomization={"wind_presets": ["calm", "north_4"]})
+    masses = {env.reset(seed=s)[1]["mass"] for s in range(5)}
+    assert len(masses) == 5
+
+
+def test_train_ppo_smoke_runs(tmp_path):
+    """The PPO example end to end for a few thousand steps (needs the optional extra `rl`)."""
+    pytest.importorskip("stable_baselines3")
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "experiments" / "rl" / "train_ppo.py"
+    spec = importlib.util.spec_from_file_location("train_ppo", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    summary = mod.main(["--smoke", "--out", str(tmp_path)])
+    assert summary["timesteps"] >= 4096
+    assert (tmp_path / "policy.zip").exists() and (tmp_path / "learning_curve.png").exists()

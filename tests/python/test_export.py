@@ -1,0 +1,178 @@
+"""`tiltsitter export` / `import-airframe`: real files, the reference airframe, errors."""
+import difflib
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import tiltsitter
+
+REF = Path("/work/shared/reference/paparazzi")
+REF_XML = REF / "example_airframe.xml"
+DTD = REF / "airframe.dtd"
+needs_ref = pytest.mark.skipif(not REF_XML.is_file(), reason=f"reference airframe absent: {REF_XML}")
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "tiltsitter", *args], capture_output=True, text=True)
+
+
+def fields(path=None):
+    return {f["path"]: f["value"] for f in tiltsitter.load_config(path).fields()}
+
+
+def dtd_valid(path):
+    if not DTD.is_file():
+        pytest.skip(f"airframe.dtd absent: {DTD}")
+    if shutil.which("xmllint") is None:
+        pytest.skip("xmllint not installed (apt-get install libxml2-utils)")
+    r = subprocess.run(["xmllint", "--noout", "--dtdvalid", str(DTD), str(path)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+
+
+TUNED = """
+[controller.indi]
+ref_err_q = 110.0
+ref_rate_r = 9.5
+[controller.pivot]
+k1 = 2.5
+k2 = 4.0
+[controller.schedule.tilt]
+shape = "smoothstep"
+center_deg = -58.0
+log10_hover = -2.5
+"""
+
+
+def test_export_default_and_tuned_validate(tmp_path):
+    out = tmp_path / "default.xml"
+    r = run("export", "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    dtd_valid(out)
+    p = tmp_path / "tuned.toml"
+    p.write_text(TUNED)
+    out2 = tmp_path / "tuned.xml"
+    r = run("export", str(p), "--format", "paparazzi", "-o", str(out2))
+    assert r.returncode == 0, r.stderr
+    text = out2.read_text()
+    assert '<define name="REF_ERR_Q" value="110"/>' in text
+    assert 'name="TILT_SHAPE" value="smoothstep"' in text
+    dtd_valid(out2)
+
+
+def test_round_trip_through_files(tmp_path):
+    p = tmp_path / "tuned.toml"
+    p.write_text(TUNED)
+    xml, back = tmp_path / "t.xml", tmp_path / "back.toml"
+    assert run("export", "--params", str(p), "-o", str(xml)).returncode == 0
+    r = run("import-airframe", str(xml), "-o", str(back))
+    assert r.returncode == 0, r.stderr
+    a, b = fields(p), fields(back)
+    for key in ("controller.indi.ref_err_q", "controller.indi.ref_rate_r", "controller.pivot.k1",
+                "controller.pivot.k2", "controller.schedule.tilt.center_deg", "controller.schedule.tilt.log10_hover",
+                "controller.model.mass", "controller.indi.max_rate_q_deg", "controller.model.servo_tau"):
+        assert b[key] == pytest.approx(a[key], rel=1e-12, abs=1e-15), key
+    assert b["controller.schedule.tilt.shape"] == "smoothstep"
+
+
+@needs_ref
+def test_import_reference_gives_si_values(tmp_path):
+    out = tmp_path / "ref.toml"
+    r = run("import-airframe", str(REF_XML), "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    assert "underdamped" in r.stdout  # the reference pivot gains cannot be represented exactly
+    f = fields(out)  # loadable by --params
+    assert f["controller.model.mass"] == 0.4561
+    assert f["controller.indi.ref_err_q"] == 90
+    assert f["controller.pivot.l1"] == 0.23
+    assert f["controller.indi.max_rate_p_deg"] == pytest.approx(100.0, rel=1e-12)
+    assert f["controller.model.max_tilt_deg"] == pytest.approx(0.0001148 * 9600 * 180 / 3.141592653589793, rel=1e-12)
+    assert f["controller.elevon_eff.pitch_hover"] == pytest.approx(1.5 / 1000 / 0.0001148, rel=1e-12)
+    assert f["rotor.k1"] == 5e-8
+
+
+@needs_ref
+def test_merge_into_reference_changes_only_values(tmp_path):
+    params = tmp_path / "ref.toml"
+    assert run("import-airframe", str(REF_XML), "-o", str(params)).returncode == 0
+    text = params.read_text().replace("ref_err_q = 90.0", "ref_err_q = 95.0")
+    assert "ref_err_q = 95.0" in text
+    params.write_text(text)
+    out = tmp_path / "merged.xml"
+    r = run("export", str(params), "--airframe", str(REF_XML), "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    assert "STABILIZATION_INDI_REF_ERR_Q: 90 -> 95" in r.stdout
+    dtd_valid(out)
+    old, new = REF_XML.read_text().splitlines(), out.read_text().splitlines()
+    strip = lambda line: re.sub(r'value="[^"]*"', 'value=""', line)
+    sm = difflib.SequenceMatcher(a=old, b=new, autojunk=False)
+    for tag, i1, i2, j1, j2 in sm.get_opcodes():
+        if tag == "equal":
+            continue
+        if tag == "replace" and i2 - i1 == j2 - j1:
+            for a, b in zip(old[i1:i2], new[j1:j2]):
+                assert "<define" in a and strip(a) == strip(b), (a, b)  # only the value attribute changed
+        else:
+            assert tag in ("insert", "replace"), (tag, old[i1:i2])
+            assert i2 - i1 == 0 or all(strip(a) in map(strip, new[j1:j2]) for a in old[i1:i2])
+            for b in new[j1:j2]:
+                assert b.strip() == "" or "<define" in b or "section" in b, b
+
+
+def test_c_header_has_firmware_names(tmp_path):
+    out = tmp_path / "params.h"
+    r = run("export", "--format", "c-header", "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    h = out.read_text()
+    assert "#define STABILIZATION_INDI_REF_ERR_Q 90" in h
+    assert "#define CTRL_EFF_CALC_MASS 0.4561" in h
+    assert "static inline double tiltsitter_tilt_weight(double pitch)" in h
+    if shutil.which("gcc"):
+        c = tmp_path / "m.c"
+        c.write_text('#include "params.h"\nint main(void) { return tiltsitter_tilt_weight(0.0) > 0.5; }\n')
+        assert subprocess.run(["gcc", "-std=c99", "-Wall", "-Werror", "-o", str(tmp_path / "m"), str(c)]).returncode == 0
+        assert subprocess.run([str(tmp_path / "m")]).returncode == 0  # hover: tilt weight w_min
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["export", "--format", "yaml", "-o", "{o}"], "--format"),
+    (["export", "/nonexistent.toml", "-o", "{o}"], "no such file"),
+    (["export", "-o", "/nonexistent_dir/x.xml"], "does not exist"),
+    (["export", "--format", "c-header", "--airframe", str(REF_XML), "-o", "{o}"], "--airframe"),
+    (["import-airframe", "/nonexistent.xml", "-o", "{o}"], "no such file"),
+])
+def test_bad_arguments_exit_nonzero_and_write_nothing(args, needle, tmp_path):
+    o = tmp_path / "out"
+    r = run(*[a.replace("{o}", str(o)) for a in args])
+    assert r.returncode != 0
+    assert needle in r.stderr
+    assert not o.exists()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_bad_airframe_names_file_line_define(tmp_path):
+    good = tmp_path / "good.xml"
+    assert run("export", "-o", str(good)).returncode == 0
+    text = good.read_text()
+    cases = {
+        "malformed XML": text.replace("</airframe>", ""),
+        "NaN": text.replace('name="REF_ERR_P" value="80"', 'name="REF_ERR_P" value="NaN"'),
+        "array of 4 numbers": text.replace('name="WLS_PRIORITIES" value="{10, 10, 0.1, 1}"',
+                                          'name="WLS_PRIORITIES" value="{10, 10, 0.1}"'),
+        "missing section": text.replace('name="CONTROL_EFFECTIVENESS"', 'name="CONTROL"'),
+    }
+    for needle, bad_text in cases.items():
+        bad = tmp_path / "bad.xml"
+        bad.write_text(bad_text)
+        out = tmp_path / "p.toml"
+        r = run("import-airframe", str(bad), "-o", str(out))
+        assert r.returncode == 1, needle
+        assert needle in r.stderr and "bad.xml" in r.stderr, (needle, r.stderr)
+        assert not out.exists()
+    bad.write_text(cases["NaN"])
+    r = run("import-airframe", str(bad), "-o", str(out))
+    line = next(i + 1 for i, l in enumerate(cases["NaN"].splitlines()) if 'name="REF_ERR_P"' in l)
+    assert f"bad.xml:{line}:" in r.stderr and "STABILIZATION_INDI_REF_ERR_P" in r.stderr
