@@ -125,6 +125,25 @@ TEST(FlightLoop, HoverHoldInCalmAir) {
   EXPECT_EQ(r.summary.saturation_any, 0.0);
 }
 
+TEST(FlightLoop, InsTracksTheTruePositionInGustyHover) {
+  // The navigation filter (accelerometer + delayed GPS) against the true state over a gusty hover.
+  const auto r = Fly("hover", "tre", 4, "paper_outdoor");
+  EXPECT_TRUE(r.summary.success) << r.summary.failure;
+  const auto& L = r.log;
+  double err = 0, worst = 0;
+  for (size_t k = 0; k < L.rows(); ++k) {
+    const double e = std::hypot(L.columns[L.column("ins_N")][k] - L.columns[L.column("p_N")][k],
+                                L.columns[L.column("ins_E")][k] - L.columns[L.column("p_E")][k],
+                                L.columns[L.column("ins_D")][k] - L.columns[L.column("p_D")][k]);
+    err += e;
+    worst = std::max(worst, e);
+  }
+  err /= L.rows();
+  EXPECT_LT(err, 0.4);   // GPS noise 0.3 m horizontal, 0.5 m vertical per fix
+  EXPECT_LT(worst, 1.5);
+  EXPECT_LT(r.summary.pos_error_mean, 1.5);  // the guidance holds the point in 6.7 m/s gusty wind
+}
+
 TEST(FlightLoop, AttitudeLoopTracksAStep) {
   // Inner loop alone on the plant: a 15 deg roll step from hover is reached within 0.6 s.
   SimConfig c;
@@ -162,17 +181,23 @@ TEST(FlightLoop, PivotTakeoffReachesHandoverInEightWindSeeds) {
 }
 
 TEST(FlightLoop, FullMissionCompletes) {
-  const auto r = Fly("mission", "tre", 1);
+  // What `tiltsitter fly` flies with no arguments: the mission, paper_outdoor wind, seed 0.
+  const auto r = Fly("mission", "tre", 0);
   const auto& S = r.summary;
   EXPECT_TRUE(S.success) << S.failure;
   ASSERT_EQ(S.waypoint_reached.size(), 4u);
   for (bool b : S.waypoint_reached) EXPECT_TRUE(b);
   EXPECT_GT(S.cruise_samples, 1000);
   EXPECT_NEAR(S.cruise_airspeed_mean, 16.0, 1.5);
+  // Turbulence (sigma_u 1.2 m/s) alone spreads the instantaneous airspeed by about +-2 m/s.
   EXPECT_GT(S.cruise_airspeed_p05, 14.5);
-  EXPECT_LT(S.cruise_airspeed_p95, 17.5 + 1.0);  // turbulence: 95th percentile within 1 m/s more
+  EXPECT_LT(S.cruise_airspeed_p95, 19.0);
   EXPECT_TRUE(S.landed_at_rest);
-  EXPECT_LT(S.saturation_tilt + S.saturation_elevon, 0.03);
+  EXPECT_LT(S.saturation_any, 0.01);
+  // Phases in order: ground, spool, pivot take-off, flight, pivot landing, disarmed.
+  ASSERT_EQ(S.events.size(), 5u);
+  EXPECT_EQ(S.events[2].to, Phase::kFlight);
+  EXPECT_EQ(S.events[4].to, Phase::kDisarmed);
 }
 
 TEST(FlightLoop, ClimbDescentTreBeatsElevonOnly) {
