@@ -42,6 +42,7 @@ py::array_t<double> Arr6(const ActuatorVector& a) { return py::array_t<double>(6
 void BindEnvs(pybind11::module_& m);  // envs.cc
 void BindExport(pybind11::module_& m);  // export.cc
 void BindFlight(pybind11::module_& m);  // flight.cc
+void BindTune(pybind11::module_& m);  // tune.cc
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "tiltsitter C++ engine: plant, force model and identification tools";
@@ -160,4 +161,5 @@ PYBIND11_MODULE(_core, m) {
   BindEnvs(m);
   BindExport(m);
   BindFlight(m);
+  BindTune(m);
 }

@@ -22,7 +22,7 @@ PY=${PYTHON:-python3}
 DEFINES=()
 if [ "${1:-}" = "--tests" ]; then
   DEFINES=(-C cmake.define.TILTSITTER_BUILD_TESTS=ON -C cmake.define.TILTSITTER_BUILD_BENCH=ON)
-  "$PY" -m pip install -q "pytest>=7"
+  "$PY" -m pip install -q "pytest>=7" "distributed>=2023.1"
 fi
 "$PY" -m pip install -q . "${DEFINES[@]}"
 command -v pyenv >/dev/null 2>&1 && pyenv rehash || true

@@ -300,6 +300,8 @@ def build_parser():
 
     from .export import add_parsers as add_export_parsers  # export, import-airframe
     add_export_parsers(sub)
+    from .tune import add_parser as add_tune_parser  # tune
+    add_tune_parser(sub)
     return p
 
 

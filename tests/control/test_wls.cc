@@ -58,16 +58,19 @@ namespace tiltsitter {
 namespace {
 
 // Cost agreement with the brute force: both solve the same QR-based least
-// squares, so they agree to a few ulps times the conditioning (~1e-12 seen);
+// squares, so they agree to a few ulps times the conditioning (<= 4e-13 seen);
 // 1e-9 is the acceptance line of the issue.
 constexpr double kCostRelTol = 1e-9;
-// Stationarity of the gradient A^T (A u - b), relative to |a_j| (|A u - b| + |b|).
-constexpr double kKktRelTol = 1e-9;
+// KKT tolerances on g_j = a_j^T (A u - b), in roundoff units. A bound's
+// multiplier is checked against the roundoff of its own evaluation,
+// eps |a_j|^T (|A| |u| + |b|) (the solver releases bounds beyond 100 of them); a
+// free input's gradient also carries the solve error from the other columns,
+// which only the norm-wise eps |a_j| (|A| |u| + |b|) bounds (seen: <= 1.5 units).
+constexpr double kKktRoundoffUnits = 1000;
 // Distance (relative to max(1, |bound|)) under which an input counts as at its bound.
 constexpr double kBoundTol = 1e-12;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-template <int NU, int NV>
 struct Stacked {
   Eigen::MatrixXd A;
   Eigen::VectorXd b;
@@ -75,8 +78,8 @@ struct Stacked {
 
 // A = [sqrt(gamma) Wv G ; Wu], b = [sqrt(gamma) Wv v ; Wu up], built entry by entry.
 template <int NU, int NV>
-Stacked<NU, NV> Stack(const WlsProblem<NU, NV>& p) {
-  Stacked<NU, NV> s{Eigen::MatrixXd::Zero(NV + NU, NU), Eigen::VectorXd::Zero(NV + NU)};
+Stacked Stack(const WlsProblem<NU, NV>& p) {
+  Stacked s{Eigen::MatrixXd::Zero(NV + NU, NU), Eigen::VectorXd::Zero(NV + NU)};
   for (int i = 0; i < NV; ++i) {
     for (int j = 0; j < NU; ++j) s.A(i, j) = std::sqrt(p.gamma) * p.wv[i] * p.G(i, j);
     s.b[i] = std::sqrt(p.gamma) * p.wv[i] * p.v[i];
@@ -112,7 +115,7 @@ struct BruteForce {
 // the feasible candidate of its own active pattern, so it is always found.
 template <int NU, int NV>
 BruteForce<NU> SolveBruteForce(const WlsProblem<NU, NV>& p) {
-  const Stacked<NU, NV> s = Stack(p);
+  const Stacked s = Stack(p);
   BruteForce<NU> best;
   int n_assign = 1;
   for (int j = 0; j < NU; ++j) n_assign *= 3;
@@ -147,7 +150,10 @@ BruteForce<NU> SolveBruteForce(const WlsProblem<NU, NV>& p) {
       if (!feasible) continue;
     }
     const double c = Cost(p, u);
-    if (c < best.cost) best.cost = c, best.u = u;
+    if (c < best.cost) {
+      best.cost = c;
+      best.u = u;
+    }
   }
   return best;
 }
@@ -156,9 +162,12 @@ BruteForce<NU> SolveBruteForce(const WlsProblem<NU, NV>& p) {
 // the bound (multiplier >= 0) on bounded ones; `active` consistent with u.
 template <int NU, int NV>
 void ExpectKkt(const WlsProblem<NU, NV>& p, const WlsResult<NU>& r) {
-  const Stacked<NU, NV> s = Stack(p);
+  const Stacked s = Stack(p);
   const Eigen::VectorXd res = s.A * r.u - s.b;
   const Eigen::VectorXd grad = s.A.transpose() * res;  // half the cost gradient
+  const Eigen::VectorXd magnitude = s.A.cwiseAbs() * r.u.cwiseAbs() + s.b.cwiseAbs();
+  const double eps = std::numeric_limits<double>::epsilon();
+  const double normwise = s.A.norm() * r.u.norm() + s.b.norm();
   for (int j = 0; j < NU; ++j) {
     ASSERT_GE(r.u[j], p.umin[j]) << "input " << j;
     ASSERT_LE(r.u[j], p.umax[j]) << "input " << j;
@@ -168,7 +177,7 @@ void ExpectKkt(const WlsProblem<NU, NV>& p, const WlsResult<NU>& r) {
       EXPECT_EQ(r.u[j], p.umax[j]) << "input " << j;
     }
     if (p.umin[j] == p.umax[j]) continue;
-    const double tol = kKktRelTol * s.A.col(j).norm() * (res.norm() + s.b.norm());
+    const double tol = kKktRoundoffUnits * eps * s.A.col(j).cwiseAbs().dot(magnitude);
     const bool at_lo = r.u[j] <= p.umin[j] + kBoundTol * std::max(1.0, std::abs(p.umin[j]));
     const bool at_hi = r.u[j] >= p.umax[j] - kBoundTol * std::max(1.0, std::abs(p.umax[j]));
     if (at_lo) {
@@ -176,7 +185,8 @@ void ExpectKkt(const WlsProblem<NU, NV>& p, const WlsResult<NU>& r) {
     } else if (at_hi) {
       EXPECT_LE(grad[j], tol) << "input " << j << " at upper bound";
     } else {
-      EXPECT_NEAR(grad[j], 0.0, tol) << "input " << j << " free";
+      EXPECT_NEAR(grad[j], 0.0, kKktRoundoffUnits * eps * s.A.col(j).norm() * normwise)
+          << "input " << j << " free";
     }
   }
 }
@@ -261,7 +271,7 @@ TEST(WlsCost, MatchesDefinition) {
     const Problem64 p = RandomProblem<6, 4>(rng, kWv64);
     const Vec6 u = Vec6::Random();
     EXPECT_NEAR(WlsCost(p, u), Cost(p, u), 1e-12 * Cost(p, u));
-    const Stacked<6, 4> s = Stack(p);
+    const Stacked s = Stack(p);
     EXPECT_NEAR(WlsCost(p, u), (s.A * u - s.b).squaredNorm(), 1e-10 * Cost(p, u));
   }
 }
@@ -282,11 +292,18 @@ TEST(Wls, UnconstrainedEqualsLeastSquares) {
       p.umin.setConstant(-bound);
       p.umax.setConstant(bound);
       const WlsResult<6> r = SolveWls(p);
-      const Stacked<6, 4> s = Stack(p);
+      const Stacked s = Stack(p);
       const Eigen::VectorXd u_ls = s.A.colPivHouseholderQr().solve(s.b);
+      // Extended precision reference (64-bit mantissa): the double one is
+      // itself only good to ~1e-11 with these weight ratios.
+      using MatL = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
+      const MatL u_ext = s.A.cast<long double>().colPivHouseholderQr().solve(
+          MatL(s.b.cast<long double>()));
       ASSERT_TRUE(r.converged);
       EXPECT_EQ(r.iterations, 1);
       EXPECT_LE((r.u - u_ls).norm(), 1e-10 * u_ls.norm()) << "bound " << bound << " problem " << k;
+      EXPECT_LE((r.u - u_ext.cast<double>()).norm(), 1e-12 * u_ls.norm())
+          << "bound " << bound << " problem " << k;
       for (int j = 0; j < 6; ++j) EXPECT_EQ(r.active[j], 0);
     }
   }
@@ -297,6 +314,7 @@ TEST(Wls, WarmStartMatchesColdStart) {
   // started from the previous result.
   std::mt19937_64 rng(3);
   std::normal_distribution<double> normal(0.0, 1.0);
+  long cold_total = 0, warm_total = 0, n_solves = 0;
   for (int seq = 0; seq < 20; ++seq) {
     Problem64 p = RandomProblem<6, 4>(rng, kWv64);
     const Eigen::Vector4d v0 = p.v;
@@ -317,7 +335,12 @@ TEST(Wls, WarmStartMatchesColdStart) {
       prev = warm;
     }
     EXPECT_LE(warm_iterations, cold_iterations) << "sequence " << seq;
+    cold_total += cold_iterations;
+    warm_total += warm_iterations;
+    n_solves += 200;
   }
+  std::printf("[   stats  ] slowly varying 6x4 sequence: iterations mean %.2f cold, %.2f warm\n",
+              double(cold_total) / n_solves, double(warm_total) / n_solves);
   // Warm started from its own solution, the solver only verifies it.
   const Problem64 p = RandomProblem<6, 4>(rng, kWv64);
   const WlsResult<6> r = SolveWls(p);
@@ -401,11 +424,10 @@ TEST(Wls, IterationCapRespectedAndReported) {
   int capped = 0;
   for (int k = 0; k < 200; ++k) {
     Problem64 p = RandomProblem<6, 4>(rng, kWv64, 0.0);
-    p.up = 0.5 * (p.umin + p.umax);
     p.v *= 5;
     const WlsResult<6> full = SolveWls(p);
     ASSERT_TRUE(full.converged);
-    double prev_cost = Cost(p, p.up);
+    double prev_cost = Cost(p, Vec6(0.5 * (p.umin + p.umax)));  // the cold start
     for (int cap = 0; cap < full.iterations; ++cap) {
       const WlsResult<6> r = SolveWls(p, cap);
       EXPECT_FALSE(r.converged);
@@ -443,8 +465,9 @@ TEST(Wls, RankDeficientEffectiveness) {
     const double best = SolveBruteForce(p).cost;
     EXPECT_NEAR(Cost(p, r.u), best, kCostRelTol * best) << "problem " << k;
     ExpectKkt(p, r);
-    if (k % 3 == 2) {  // no effectiveness: the clipped preferred input
-      for (int j = 0; j < 6; ++j) EXPECT_NEAR(r.u[j], std::clamp(p.up[j], p.umin[j], p.umax[j]), 1e-12);
+    if (k % 3 == 2) {  // no effectiveness: the clipped preferred input (~1e-11 seen, from
+                       // the unreachable objective's residual |b| ~ 1e4 over wu >= 1e-3)
+      for (int j = 0; j < 6; ++j) EXPECT_NEAR(r.u[j], std::clamp(p.up[j], p.umin[j], p.umax[j]), 1e-9);
     }
   }
 }
@@ -460,6 +483,26 @@ TEST(Wls, ExtremeWeightRatios) {
     p.G.col(1) *= 100;
     p.wu[0] = p.wu[1] = 1e-3;
     p.wu[2] = 1.0;
+    const WlsResult<6> r = SolveWls(p);
+    ASSERT_TRUE(r.converged);
+    const double best = SolveBruteForce(p).cost;
+    EXPECT_NEAR(Cost(p, r.u), best, kCostRelTol * best) << "problem " << k;
+    ExpectKkt(p, r);
+  }
+}
+
+TEST(Wls, WeakInputWithNearlyReachableObjective) {
+  // An input with little effectiveness and a small weight while the rest
+  // reaches the objective almost exactly: the cost is ~1e-12 of |b|^2 and the
+  // bound multiplier of the weak input is tiny in absolute terms but decides
+  // the optimum. A tolerance scaled by |b| instead of the roundoff of the
+  // multiplier stops early here (found by the random test, 7% cost excess).
+  std::mt19937_64 rng(13);
+  for (int k = 0; k < 300; ++k) {
+    Problem64 p = RandomProblem<6, 4>(rng, kWv64, 0.0);
+    p.G.col(3) *= 1e-2;
+    p.wu[3] = 3e-3;
+    p.v = p.G * (0.5 * (p.umin + p.umax) + 0.3 * (p.umax - p.umin).cwiseProduct(Vec6::Random()));
     const WlsResult<6> r = SolveWls(p);
     ASSERT_TRUE(r.converged);
     const double best = SolveBruteForce(p).cost;

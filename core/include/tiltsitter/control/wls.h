@@ -43,12 +43,13 @@ struct WlsProblem {
 
 template <int NU>
 struct WlsResult {
-  Eigen::Matrix<double, NU, 1> u;    // solution, always inside the bounds (NU)
-  std::array<int8_t, NU> active{};   // -1 at lower bound, +1 at upper bound, 0 free;
-                                     // a fixed input (umin == umax) reports -1
-  int iterations = 0;                // subproblem solves done
-  bool converged = false;            // false when the iteration cap was hit (u is then the
-                                     // last feasible iterate) or the problem was not finite
+  // Solution, always inside the bounds (NU).
+  Eigen::Matrix<double, NU, 1> u = Eigen::Matrix<double, NU, 1>::Zero();
+  std::array<int8_t, NU> active{};  // -1 at lower bound, +1 at upper bound, 0 free;
+                                    // a fixed input (umin == umax) reports -1
+  int iterations = 0;               // subproblem solves done
+  bool converged = false;           // false when the iteration cap was hit (u is then the
+                                    // last feasible iterate) or the data was not finite
 };
 
 namespace wls_internal {
@@ -173,7 +174,7 @@ WlsResult<NU> SolveWls(const WlsProblem<NU, NV>& p, int max_iterations = 100,
     qr.compute(As);
     target = qr.solve(bs);
 
-    if (!target.allFinite()) break;  // degenerate data (e.g. a zero weight in release)
+    if (!target.allFinite()) break;  // degenerate data (e.g. a zero weight without asserts)
 
     // Step towards the subspace minimiser; stop at the first bound on the way.
     double alpha = 1.0;
@@ -183,17 +184,16 @@ WlsResult<NU> SolveWls(const WlsProblem<NU, NV>& p, int max_iterations = 100,
         target[j] = u[j];
         continue;
       }
-      const double step = target[j] - u[j];
-      if (target[j] > p.umax[j] && step > 0) {
-        const double a = (p.umax[j] - u[j]) / step;
-        if (a < alpha) alpha = a, blocking = j;
-      } else if (target[j] < p.umin[j] && step < 0) {
-        const double a = (p.umin[j] - u[j]) / step;
-        if (a < alpha) alpha = a, blocking = j;
+      // u is inside the box, so a target outside it means a step towards that bound.
+      double a = 1.0;
+      if (target[j] > p.umax[j]) a = (p.umax[j] - u[j]) / (target[j] - u[j]);
+      if (target[j] < p.umin[j]) a = (p.umin[j] - u[j]) / (target[j] - u[j]);
+      if (a < alpha) {
+        alpha = a;
+        blocking = j;
       }
     }
     if (blocking >= 0) {
-      alpha = std::clamp(alpha, 0.0, 1.0);
       for (int j = 0; j < NU; ++j) {
         if (w[j] == 0) u[j] = std::clamp(u[j] + alpha * (target[j] - u[j]), p.umin[j], p.umax[j]);
       }

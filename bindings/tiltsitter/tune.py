@@ -1,0 +1,284 @@
+"""`tiltsitter tune SWEEP.toml`: NLopt over controller gains and weight schedules.
+
+The optimiser, the objective and the flights are in C++ (optim/src/tuner.cc);
+this layer writes the history, resumes from it, and reports. Files in --out:
+  sweep.toml     copy of the sweep (a resume must use the same one)
+  baseline.json  the baseline flights on the tuning seeds (normalisation)
+  history.csv    every evaluation: parameters, cost, constraints, metrics, wall time
+  best.toml      base file + best parameters (loadable by `fly --params`, `export`)
+  heldout.json, report.md, convergence.png   baseline vs tuned on the held-out seeds
+Every file is written atomically (temporary file + rename); history.csv after
+each evaluation, so a killed run resumed with --resume loses and repeats nothing.
+See docs/tuning.md.
+"""
+import csv
+import io
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+from ._core import METRIC_NAMES, Tuner, load_sweep, write_file_atomic
+
+HISTORY = "history.csv"
+FIXED = ("start", "eval")
+
+
+def _positive_int(name, hi):
+    def parse(text):
+        try:
+            v = int(text)
+        except ValueError:
+            raise ValueError(f"{name} = {text!r}: must be an integer")
+        if not 1 <= v <= hi:
+            raise ValueError(f"{name} = {text!r}: must be in [1, {hi}]")
+        return v
+    return parse
+
+
+def history_columns(sweep):
+    cols = list(FIXED) + [p["name"] for p in sweep.params] + ["cost", "feasible", "failures"]
+    cols += [f"g_{c['name']}" for c in sweep.constraints]
+    for s in sweep.scenarios:
+        cols += [f"{s['name']}.{m}" for m in METRIC_NAMES]
+    return cols + ["wall_time_s"]
+
+
+def record_row(sweep, r):
+    row = [r["start"], r["eval"]] + [repr(float(v)) for v in r["x"]]
+    row += [repr(float(r["cost"])), int(bool(r["feasible"])), int(r["failures"])]
+    row += [repr(float(g)) for g in r["constraints"]]
+    for m in r["scenario_means"]:
+        row += [repr(float(v)) for v in m]
+    return row + [f"{r['wall_time']:.4f}"]
+
+
+def history_text(sweep, records):
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(history_columns(sweep))
+    for r in records:
+        w.writerow(record_row(sweep, r))
+    return buf.getvalue()
+
+
+def read_history(sweep, path):
+    """Records of history.csv (as Tuner.run takes them); errors name the file, the line and the column."""
+    cols = history_columns(sweep)
+    n_par, n_con, n_scn = len(sweep.params), len(sweep.constraints), len(sweep.scenarios)
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    if not rows or rows[0] != cols:
+        raise ValueError(f"{path}: header does not match the sweep (parameters, constraints or scenarios changed); "
+                         f"use another --out")
+    out = []
+    for line, row in enumerate(rows[1:], start=2):
+        if len(row) != len(cols):
+            raise ValueError(f"{path}:{line}: {len(row)} columns, expected {len(cols)}")
+        try:
+            vals = iter(row)
+            r = {"start": int(next(vals)), "eval": int(next(vals))}
+            r["x"] = [float(next(vals)) for _ in range(n_par)]
+            r["cost"] = float(next(vals))
+            r["feasible"] = bool(int(next(vals)))
+            r["failures"] = int(next(vals))
+            r["constraints"] = [float(next(vals)) for _ in range(n_con)]
+            r["scenario_means"] = [[float(next(vals)) for _ in METRIC_NAMES] for _ in range(n_scn)]
+            r["wall_time"] = float(next(vals))
+        except ValueError as e:
+            raise ValueError(f"{path}:{line}: {e}")
+        if not math.isfinite(r["cost"]):
+            raise ValueError(f"{path}:{line}: cost = {r['cost']}: must be finite")
+        out.append(r)
+    return out
+
+
+def _fmt_time(s):
+    if not math.isfinite(s) or s < 0:
+        return "--"
+    s = int(round(s))
+    return f"{s // 3600}h{s // 60 % 60:02d}m" if s >= 3600 else f"{s // 60}m{s % 60:02d}s"
+
+
+class Progress:
+    """One line: evaluations, best cost, last cost, ETA (rewritten in place on a terminal)."""
+
+    def __init__(self, total, stream=sys.stderr):
+        self.total, self.stream = total, stream
+        self.tty = hasattr(stream, "isatty") and stream.isatty()
+        self.n = self.new = 0
+        self.best = math.inf
+        self.t_new = 0.0
+
+    def update(self, r):
+        self.n += 1
+        if r["feasible"] or not math.isfinite(self.best):
+            self.best = min(self.best, r["cost"])
+        if not r.get("replayed"):
+            self.new += 1
+            self.t_new += r["wall_time"]
+        eta = (self.total - self.n) * self.t_new / self.new if self.new else math.nan
+        line = (f"[tune] eval {self.n}/{self.total}  start {r['start']}  cost {r['cost']:.4f}  "
+                f"best {self.best:.4f}  ETA {_fmt_time(eta)}")
+        if self.tty:
+            self.stream.write("\r" + line + "\033[K")
+        else:
+            self.stream.write(line + "\n")
+        self.stream.flush()
+
+    def done(self):
+        if self.tty:
+            self.stream.write("\n")
+
+
+def _plot_convergence(records, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(7, 4))
+    costs = [r["cost"] for r in records]
+    best, b = [], math.inf
+    for r in records:
+        if r["feasible"]:
+            b = min(b, r["cost"])
+        best.append(b if math.isfinite(b) else float("nan"))
+    ax.plot(range(1, len(costs) + 1), costs, ".", color="0.6", label="evaluation")
+    ax.plot(range(1, len(best) + 1), best, "-", color="tab:blue", label="best feasible")
+    ax.axhline(1.0, color="k", lw=0.8, ls="--", label="baseline")
+    ax.set_xlabel("evaluation")
+    ax.set_ylabel("cost (baseline = 1)")
+    ax.set_yscale("log")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    tmp = path.with_name("." + path.name + ".tmp.png")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    tmp.replace(path)
+
+
+def report_text(sweep, result, held, best_x):
+    lines = [f"# Tuning report: {sweep.name or Path(sweep.origin).stem}", "",
+             f"sweep `{sweep.origin}`, algorithm {sweep.algorithm}"
+             + (f" + {sweep.local_algorithm}" if sweep.local_algorithm else "")
+             + f", {result['evaluations']} evaluations ({sweep.starts} start(s), stop: "
+             + ", ".join(result["stop_reasons"]) + ")",
+             f"tuning seeds {list(sweep.tuning_seeds)}, held-out seeds {list(sweep.heldout_seeds)}", "",
+             "## Parameters", "", "| parameter | path | base | tuned | bounds |", "|---|---|---|---|---|"]
+    for p, x in zip(sweep.params, best_x):
+        lines.append(f"| {p['name']} | `{p['path']}` | {p['initial']:.6g} | {x:.6g} | "
+                     f"[{p['lower']:g}, {p['upper']:g}] {p['scale']} |")
+    change = 100.0 * (held["tuned_cost"] - held["baseline_cost"]) / held["baseline_cost"]
+    lines += ["", "## Held-out seeds", "",
+              f"cost on the tuning seeds: {result['best_cost']:.4f} (baseline 1)"
+              + ("" if result["best_feasible"] else " — no evaluation met the constraints"),
+              f"cost on the held-out seeds: baseline {held['baseline_cost']:.4f}, tuned {held['tuned_cost']:.4f} "
+              f"({change:+.1f} %); failed flights: baseline {held['baseline_failures']}, "
+              f"tuned {held['tuned_failures']}", ""]
+    for i, s in enumerate(sweep.scenarios):
+        weights = dict(s["metrics"])
+        lines += [f"### {s['name']} (weight {s['weight']:g})", "",
+                  "| metric | weight | baseline | tuned | change |", "|---|---|---|---|---|"]
+        for k, m in enumerate(METRIC_NAMES):
+            b, t = held["baseline_means"][i][k], held["tuned_means"][i][k]
+            ch = f"{100 * (t - b) / abs(b):+.1f} %" if b else "—"
+            lines.append(f"| {m} | {weights.get(m, '')} | {b:.4g} | {t:.4g} | {ch} |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def cmd_tune(args):
+    sweep_path = Path(args.sweep)
+    if not sweep_path.is_file():
+        raise ValueError(f"SWEEP = {args.sweep!r}: no such file")
+    threads = _positive_int("--threads", 256)(args.threads)
+    sweep = load_sweep(str(sweep_path))  # validated before anything is written or flown
+    runner = None
+    if args.dask:
+        from .dask_eval import parse_address
+        parse_address(args.dask)
+    out = Path(args.out) if args.out else Path("runs/tune") / (sweep.name or sweep_path.stem)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out = {str(out)!r}: is not a directory")
+    hist_path = out / HISTORY
+    sweep_text = sweep_path.read_text()
+    history, baseline = [], None
+    if args.resume:
+        saved = out / "sweep.toml"
+        if saved.is_file() and saved.read_text() != sweep_text:
+            raise ValueError(f"--resume: {saved} differs from {sweep_path}; the sweep changed (use another --out)")
+        if hist_path.is_file():
+            history = read_history(sweep, hist_path)
+        if (out / "baseline.json").is_file():
+            baseline = json.loads((out / "baseline.json").read_text())["flights"]
+    elif hist_path.exists():
+        raise ValueError(f"--out = {str(out)!r}: {HISTORY} exists; pass --resume to continue it or choose another --out")
+
+    tuner = Tuner(sweep, threads)
+    if args.dask:
+        from .dask_eval import DaskRunner
+        runner = DaskRunner(args.dask, sweep)
+        tuner.set_runner(runner)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        write_file_atomic(str(out / "sweep.toml"), sweep_text)
+        names = [p["name"] for p in sweep.params]
+        where = f"dask {args.dask}" if args.dask else f"{threads} thread(s)"
+        print(f"tuning {', '.join(names)} with {sweep.algorithm}: {len(sweep.scenarios)} scenario(s) x "
+              f"{len(sweep.tuning_seeds)} seed(s) per evaluation on {where}; output in {out}/")
+        t0 = time.time()
+        flights = tuner.baseline(baseline)
+        if baseline is None:
+            write_file_atomic(str(out / "baseline.json"), json.dumps({"flights": flights}))
+        records = sorted(history, key=lambda r: (r["start"], r["eval"]))
+        if history:
+            print(f"resuming: {len(history)} evaluation(s) recorded in {hist_path}")
+        progress = Progress(sweep.maxeval * sweep.starts)
+        progress.n = len(history)
+        feasible = [r["cost"] for r in history if r["feasible"]]
+        progress.best = min(feasible) if feasible else math.inf
+
+        def on_eval(r):
+            records.append(r)
+            write_file_atomic(str(hist_path), history_text(sweep, records))
+            progress.update(r)
+
+        result = tuner.run(history, on_eval)
+        progress.done()
+        best_x = result["best_x"]
+        held = tuner.held_out(best_x)
+        header = (f"tiltsitter tune {sweep_path.name}: {sweep.algorithm}, {result['evaluations']} evaluations\n"
+                  f"cost {result['best_cost']:.6g} on the tuning seeds (baseline 1); held-out "
+                  f"{held['tuned_cost']:.6g} vs baseline {held['baseline_cost']:.6g}\n"
+                  + "".join(f"{p['name']} ({p['path']}) = {x!r}\n" for p, x in zip(sweep.params, best_x)))
+        write_file_atomic(str(out / "best.toml"), sweep.tuned_toml(best_x, header))
+        write_file_atomic(str(out / "heldout.json"), json.dumps(
+            {"best_x": dict(zip(names, best_x)), "result": result, "heldout": held,
+             "metrics": list(METRIC_NAMES), "scenarios": [s["name"] for s in sweep.scenarios]}, indent=2))
+        write_file_atomic(str(out / "report.md"), report_text(sweep, result, held, best_x))
+        _plot_convergence(sorted(records, key=lambda r: (r["start"], r["eval"])), out / "convergence.png")
+    finally:
+        if runner is not None:
+            runner.close()
+    print(f"best (start {result['best_start']}, evaluation {result['best_eval']}): "
+          + ", ".join(f"{n} = {x:.6g}" for n, x in zip(names, best_x)))
+    print(f"cost on the tuning seeds {result['best_cost']:.4f} (baseline 1); held-out seeds: "
+          f"tuned {held['tuned_cost']:.4f} vs baseline {held['baseline_cost']:.4f}; "
+          f"{time.time() - t0:.1f} s")
+    print(f"history, best.toml, report.md and convergence.png in {out}/")
+    return 0
+
+
+def add_parser(sub):
+    """Registers `tune` on the CLI's subparsers."""
+    t = sub.add_parser("tune", help="tune controller gains / weight schedules with NLopt over a sweep file")
+    t.add_argument("sweep", metavar="SWEEP.toml", help="sweep file (see docs/tuning.md, experiments/sweeps/)")
+    t.add_argument("--out", help="output directory (default runs/tune/<sweep name>)")
+    t.add_argument("--resume", action="store_true", help="continue from --out's history.csv (nothing re-flown)")
+    t.add_argument("--threads", default="1", help="flights of one evaluation in parallel (C++ thread pool)")
+    t.add_argument("--dask", metavar="ADDR", help="run the flights on Dask: local:N or tcp://HOST:PORT")
+    t.set_defaults(func=cmd_tune)
+
+
+__all__ = ["add_parser", "cmd_tune", "read_history", "history_columns"]

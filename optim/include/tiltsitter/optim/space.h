@@ -1,0 +1,58 @@
+// Parameter spaces of a sweep: named, bounded parameters that map onto config
+// paths (the TOML keys of SimConfig, in file units: degrees for _deg keys).
+// The optimiser works on the unit cube; each parameter maps [0, 1] onto its
+// bounds linearly or logarithmically.
+#pragma once
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "tiltsitter/sim/simulator.h"
+
+namespace tiltsitter::optim {
+
+enum class Scale { kLinear, kLog };
+
+struct Parameter {
+  std::string name;      // sweep name (history column)
+  std::string path;      // config path, e.g. controller.pivot.k1 (file units)
+  double lower = 0.0;    // file units
+  double upper = 1.0;    // file units, > lower
+  Scale scale = Scale::kLinear;  // kLog needs lower > 0
+  double initial = 0.0;  // file units, in [lower, upper]: first point of start 0
+};
+
+// One value to set: config path -> value in file units.
+using Override = std::pair<std::string, double>;
+
+class ParameterSpace {
+ public:
+  ParameterSpace() = default;
+  explicit ParameterSpace(std::vector<Parameter> params) : params_(std::move(params)) {}
+
+  int size() const { return static_cast<int>(params_.size()); }
+  const std::vector<Parameter>& params() const { return params_; }
+
+  // Unit-cube coordinate of x (file units, size()) and back. FromUnit clamps u to [0, 1].
+  std::vector<double> ToUnit(const std::vector<double>& x) const;
+  std::vector<double> FromUnit(const std::vector<double>& u) const;
+  // The initial point (file units).
+  std::vector<double> Initial() const;
+  // path -> value of x.
+  std::vector<Override> Overrides(const std::vector<double>& x) const;
+
+ private:
+  std::vector<Parameter> params_;
+};
+
+// The real-valued fields of SimConfig: path -> current value in file units.
+std::vector<Override> RealConfigFields(SimConfig& config);
+
+// Sets the fields named by `overrides` (file units) on a copy of `base` and
+// validates it. Throws ConfigError naming `origin`, the path, the value and
+// the rule (unknown path, integer or choice field, violated range or rule).
+SimConfig ApplyOverrides(const SimConfig& base, const std::vector<Override>& overrides,
+                         const std::string& origin);
+
+}  // namespace tiltsitter::optim

@@ -1,0 +1,161 @@
+#include "tiltsitter/optim/space.h"
+
+#include <algorithm>
+#include <cmath>
+#include <charconv>
+#include <map>
+
+#include "tiltsitter/model/config_io.h"
+
+namespace tiltsitter::optim {
+
+namespace {
+
+// Walks SimConfig keeping the dotted section path.
+class PathVisitor : public ParamVisitor {
+ public:
+  void BeginSection(std::string_view name, std::string_view) override {
+    size_t n = 0, start = 0;
+    while (true) {
+      const size_t dot = name.find('.', start);
+      parts_.emplace_back(name.substr(start, dot == std::string_view::npos ? std::string_view::npos : dot - start));
+      ++n;
+      if (dot == std::string_view::npos) break;
+      start = dot + 1;
+    }
+    counts_.push_back(n);
+  }
+  void EndSection() override {
+    parts_.resize(parts_.size() - counts_.back());
+    counts_.pop_back();
+  }
+  void Rule(bool, std::string_view, std::string_view) override {}
+
+ protected:
+  std::string Path(std::string_view key) const {
+    std::string p;
+    for (const auto& s : parts_) p += s + ".";
+    return p + std::string(key);
+  }
+
+ private:
+  std::vector<std::string> parts_;
+  std::vector<size_t> counts_;
+};
+
+class RealLister : public PathVisitor {
+ public:
+  void Real(const FieldSpec& s, double& v) override { out.emplace_back(Path(s.key), v / s.scale); }
+  void Integer(const FieldSpec&, int&) override {}
+  void Choice(const FieldSpec&, std::string&, std::initializer_list<std::string_view>) override {}
+  std::vector<Override> out;
+};
+
+class Setter : public PathVisitor {
+ public:
+  explicit Setter(const std::map<std::string, double>& values) : values_(values) {}
+  void Real(const FieldSpec& s, double& v) override {
+    const std::string p = Path(s.key);
+    auto it = values_.find(p);
+    if (it == values_.end()) return;
+    set_[p] = true;
+    if (!InRange(s, it->second)) {
+      errors.push_back(p + " = " + Num(it->second) + ": " + RuleText(s));
+      return;
+    }
+    // The current value given back (e.g. a base value in degrees) leaves the
+    // field bit-exact: deg -> rad -> deg need not round-trip.
+    if (it->second == v / s.scale) return;
+    v = it->second * s.scale;
+  }
+  void Integer(const FieldSpec& s, int&) override { NotReal(s, "an integer"); }
+  void Choice(const FieldSpec& s, std::string&, std::initializer_list<std::string_view>) override {
+    NotReal(s, "a choice");
+  }
+  std::map<std::string, bool> set_;
+  std::vector<std::string> errors;
+
+ private:
+  void NotReal(const FieldSpec& s, const char* what) {
+    const std::string p = Path(s.key);
+    if (values_.count(p)) {
+      set_[p] = true;
+      errors.push_back(p + ": is " + what + " field; only real-valued fields can be tuned");
+    }
+  }
+  static std::string Num(double v) {
+    char buf[64];
+    auto r = std::to_chars(buf, buf + sizeof buf, v);
+    return std::string(buf, r.ptr);
+  }
+  const std::map<std::string, double>& values_;
+};
+
+}  // namespace
+
+namespace {
+
+double UnitOf(const Parameter& p, double x) {
+  const double u = p.scale == Scale::kLog ? std::log(x / p.lower) / std::log(p.upper / p.lower)
+                                          : (x - p.lower) / (p.upper - p.lower);
+  return std::clamp(u, 0.0, 1.0);
+}
+
+}  // namespace
+
+std::vector<double> ParameterSpace::ToUnit(const std::vector<double>& x) const {
+  std::vector<double> u(params_.size());
+  for (size_t i = 0; i < params_.size(); ++i) u[i] = UnitOf(params_[i], x[i]);
+  return u;
+}
+
+std::vector<double> ParameterSpace::FromUnit(const std::vector<double>& u) const {
+  std::vector<double> x(params_.size());
+  for (size_t i = 0; i < params_.size(); ++i) {
+    const Parameter& p = params_[i];
+    const double t = std::clamp(u[i], 0.0, 1.0);
+    x[i] = p.scale == Scale::kLog ? p.lower * std::exp(t * std::log(p.upper / p.lower))
+                                  : p.lower + t * (p.upper - p.lower);
+    x[i] = std::clamp(x[i], p.lower, p.upper);  // rounding of exp/log at the ends
+    // The initial point is flown exactly (exp(log(x)) may differ from x in the last bit).
+    if (t == UnitOf(p, p.initial)) x[i] = p.initial;
+  }
+  return x;
+}
+
+std::vector<double> ParameterSpace::Initial() const {
+  std::vector<double> x;
+  for (const auto& p : params_) x.push_back(p.initial);
+  return x;
+}
+
+std::vector<Override> ParameterSpace::Overrides(const std::vector<double>& x) const {
+  std::vector<Override> o;
+  for (size_t i = 0; i < params_.size(); ++i) o.emplace_back(params_[i].path, x[i]);
+  return o;
+}
+
+std::vector<Override> RealConfigFields(SimConfig& config) {
+  RealLister l;
+  config.Visit(l);
+  return l.out;
+}
+
+SimConfig ApplyOverrides(const SimConfig& base, const std::vector<Override>& overrides, const std::string& origin) {
+  std::map<std::string, double> values;
+  for (const auto& [p, v] : overrides) values[p] = v;
+  SimConfig c = base;
+  Setter s(values);
+  c.Visit(s);
+  for (const auto& [p, v] : values)
+    if (!s.set_.count(p)) s.errors.push_back(p + ": unknown config path (see `tiltsitter airframe` for the keys)");
+  if (!s.errors.empty()) {
+    std::string msg;
+    for (const auto& e : s.errors) msg += (msg.empty() ? "" : "\n") + origin + ": " + e;
+    throw ConfigError(msg);
+  }
+  Validate(c, origin);
+  return c;
+}
+
+}  // namespace tiltsitter::optim

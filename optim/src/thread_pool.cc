@@ -1,0 +1,66 @@
+#include "tiltsitter/optim/thread_pool.h"
+
+#include <algorithm>
+#include <exception>
+
+namespace tiltsitter::optim {
+
+struct ThreadPool::Batch {
+  const std::function<void(std::size_t)>* fn = nullptr;
+  std::size_t n = 0;
+  std::size_t next = 0;       // next index to start (guarded by the pool mutex)
+  std::size_t done = 0;       // finished tasks (guarded by the pool mutex)
+  std::vector<std::exception_ptr> errors;  // per index
+  std::condition_variable finished;
+};
+
+ThreadPool::ThreadPool(int threads) {
+  if (threads <= 0) threads = std::max(1u, std::thread::hardware_concurrency());
+  workers_.reserve(threads);
+  for (int i = 0; i < threads; ++i) workers_.emplace_back([this] { Work(); });
+}
+
+ThreadPool::~ThreadPool() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    stop_ = true;
+  }
+  cv_.notify_all();
+  for (auto& t : workers_) t.join();
+}
+
+void ThreadPool::ParallelFor(std::size_t n, const std::function<void(std::size_t)>& fn) {
+  if (n == 0) return;
+  Batch b;
+  b.fn = &fn;
+  b.n = n;
+  b.errors.resize(n);
+  std::unique_lock<std::mutex> lock(mu_);
+  queue_.push_back(&b);
+  cv_.notify_all();
+  b.finished.wait(lock, [&] { return b.done == b.n; });
+  lock.unlock();
+  for (auto& e : b.errors)
+    if (e) std::rethrow_exception(e);
+}
+
+void ThreadPool::Work() {
+  std::unique_lock<std::mutex> lock(mu_);
+  while (true) {
+    cv_.wait(lock, [&] { return stop_ || !queue_.empty(); });
+    if (stop_ && queue_.empty()) return;
+    Batch* b = queue_.front();
+    const std::size_t i = b->next++;
+    if (b->next == b->n) queue_.erase(queue_.begin());
+    lock.unlock();
+    try {
+      (*b->fn)(i);
+    } catch (...) {
+      b->errors[i] = std::current_exception();  // own slot: no lock needed
+    }
+    lock.lock();
+    if (++b->done == b->n) b->finished.notify_all();
+  }
+}
+
+}  // namespace tiltsitter::optim

@@ -1,0 +1,739 @@
+#include "tiltsitter/optim/tuner.h"
+
+#include <algorithm>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <filesystem>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include <nlopt.hpp>
+#include <toml++/toml.h>
+
+#include "tiltsitter/model/config_io.h"
+#include "tiltsitter/model/wind.h"
+
+namespace tiltsitter::optim {
+
+namespace {
+
+struct AlgorithmInfo {
+  const char* name;
+  nlopt::algorithm alg;
+  bool constraints;  // accepts inequality constraints
+  bool local;        // usable as G_MLSL_LDS's local optimizer
+};
+
+constexpr AlgorithmInfo kAlgorithms[] = {
+    {"LN_BOBYQA", nlopt::LN_BOBYQA, false, true},     {"LN_SBPLX", nlopt::LN_SBPLX, false, true},
+    {"LN_COBYLA", nlopt::LN_COBYLA, true, true},      {"LN_NELDERMEAD", nlopt::LN_NELDERMEAD, false, true},
+    {"GN_DIRECT_L", nlopt::GN_DIRECT_L, false, false}, {"GN_CRS2_LM", nlopt::GN_CRS2_LM, false, false},
+    {"GN_ISRES", nlopt::GN_ISRES, true, false},       {"G_MLSL_LDS", nlopt::G_MLSL_LDS, false, false},
+};
+
+const AlgorithmInfo* FindAlgorithm(const std::string& name) {
+  for (const auto& a : kAlgorithms)
+    if (name == a.name) return &a;
+  return nullptr;
+}
+
+std::string Num(double v) {
+  char buf[64];
+  auto r = std::to_chars(buf, buf + sizeof buf, v);  // shortest round trip
+  return std::string(buf, r.ptr);
+}
+
+// Reads the sweep document, collecting every problem.
+class Reader {
+ public:
+  explicit Reader(std::string origin) : origin_(std::move(origin)) {}
+  std::vector<std::string> errors;
+
+  void Error(const toml::node* n, const std::string& key, const std::string& msg) {
+    std::string where = origin_;
+    if (n && n->source().begin.line > 0) where += ":" + std::to_string(n->source().begin.line);
+    errors.push_back(where + ": " + key + msg);
+  }
+  static std::string Show(const toml::node& n) {
+    if (auto s = n.value<std::string>()) return " = \"" + *s + "\"";
+    if (n.is_integer()) return " = " + std::to_string(*n.value<std::int64_t>());
+    if (auto d = n.value<double>()) return " = " + Num(*d);
+    if (n.is_array()) return " = [...]";
+    if (n.is_table()) return " = {...}";
+    return "";
+  }
+  // Rejects keys of `t` outside `allowed`.
+  void Keys(const toml::table& t, const std::string& prefix, std::initializer_list<const char*> allowed) {
+    for (auto&& [k, v] : t) {
+      bool ok = false;
+      for (const char* a : allowed) ok = ok || k.str() == a;
+      if (!ok) {
+        std::string list;
+        for (const char* a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
+        Error(&v, prefix + std::string(k.str()), ": unknown key (allowed: " + list + ")");
+      }
+    }
+  }
+  bool Real(const toml::table& t, const std::string& prefix, const char* key, double& out, bool required = false) {
+    const toml::node* n = t.get(key);
+    if (!n) {
+      if (required) Error(&t, prefix + key, ": missing (a number is required)");
+      return false;
+    }
+    if (!(n->is_integer() || n->is_floating_point())) {
+      Error(n, prefix + key, Show(*n) + ": must be a number");
+      return false;
+    }
+    const double v = *n->value<double>();
+    if (!std::isfinite(v)) {
+      Error(n, prefix + key, Show(*n) + ": must be finite");
+      return false;
+    }
+    out = v;
+    return true;
+  }
+  bool Int(const toml::table& t, const std::string& prefix, const char* key, std::int64_t& out, std::int64_t lo,
+           std::int64_t hi) {
+    const toml::node* n = t.get(key);
+    if (!n) return false;
+    if (!n->is_integer() || *n->value<std::int64_t>() < lo || *n->value<std::int64_t>() > hi) {
+      Error(n, prefix + key, Show(*n) + ": must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+      return false;
+    }
+    out = *n->value<std::int64_t>();
+    return true;
+  }
+  bool Str(const toml::table& t, const std::string& prefix, const char* key, std::string& out, bool required = false) {
+    const toml::node* n = t.get(key);
+    if (!n) {
+      if (required) Error(&t, prefix + key, ": missing (a string is required)");
+      return false;
+    }
+    if (!n->is_string()) {
+      Error(n, prefix + key, Show(*n) + ": must be a string");
+      return false;
+    }
+    out = *n->value<std::string>();
+    return true;
+  }
+  void Seeds(const toml::table& t, const std::string& prefix, const char* key, std::vector<std::uint64_t>& out) {
+    const toml::node* n = t.get(key);
+    if (!n) {
+      Error(&t, prefix + key, ": missing (a non-empty array of seeds is required)");
+      return;
+    }
+    const toml::array* a = n->as_array();
+    if (!a || a->empty()) {
+      Error(n, prefix + key, Show(*n) + ": must be a non-empty array of integers >= 0");
+      return;
+    }
+    std::set<std::uint64_t> seen;
+    for (const auto& e : *a) {
+      if (!e.is_integer() || *e.value<std::int64_t>() < 0) {
+        Error(&e, prefix + key, Show(e) + ": seeds must be integers >= 0");
+        continue;
+      }
+      const auto s = static_cast<std::uint64_t>(*e.value<std::int64_t>());
+      if (!seen.insert(s).second) Error(&e, prefix + key, Show(e) + ": duplicate seed");
+      out.push_back(s);
+    }
+  }
+
+ private:
+  std::string origin_;
+};
+
+std::string Choices(bool local_only = false) {
+  std::string s;
+  for (const auto& a : kAlgorithms)
+    if (!local_only || a.local) s += (s.empty() ? "" : ", ") + std::string(a.name);
+  return s;
+}
+
+// splitmix64: the start points (independent of NLopt's generator).
+std::uint64_t SplitMix(std::uint64_t& s) {
+  std::uint64_t z = (s += 0x9E3779B97F4A7C15ull);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+const char* ResultName(nlopt::result r) {
+  switch (r) {
+    case nlopt::SUCCESS: return "success";
+    case nlopt::STOPVAL_REACHED: return "stopval reached";
+    case nlopt::FTOL_REACHED: return "ftol reached";
+    case nlopt::XTOL_REACHED: return "xtol reached";
+    case nlopt::MAXEVAL_REACHED: return "maxeval reached";
+    case nlopt::MAXTIME_REACHED: return "maxtime reached";
+    case nlopt::ROUNDOFF_LIMITED: return "roundoff limited";
+    case nlopt::FORCED_STOP: return "forced stop";
+    default: return "failure";
+  }
+}
+
+}  // namespace
+
+std::vector<std::string> TunerAlgorithms() {
+  std::vector<std::string> v;
+  for (const auto& a : kAlgorithms) v.emplace_back(a.name);
+  return v;
+}
+
+bool AlgorithmTakesConstraints(const std::string& name) {
+  const AlgorithmInfo* a = FindAlgorithm(name);
+  return a && a->constraints;
+}
+
+SweepSpec LoadSweep(const std::string& text, const std::string& origin) {
+  toml::table doc;
+  try {
+    doc = toml::parse(text, origin);
+  } catch (const toml::parse_error& e) {
+    throw ConfigError(origin + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
+  }
+  Reader r(origin);
+  SweepSpec s;
+  s.origin = origin;
+  r.Keys(doc, "", {"sweep", "params", "scenarios", "constraints"});
+
+  // [sweep]
+  const toml::table* sw = doc["sweep"].as_table();
+  if (!sw) {
+    r.Error(nullptr, "[sweep]", ": missing table (algorithm, seeds, budget)");
+    sw = &doc;  // keep reading nothing
+  } else {
+    const std::string P = "sweep.";
+    r.Keys(*sw, P, {"name", "description", "base", "algorithm", "local_algorithm", "maxeval", "maxtime",
+                    "local_maxeval", "starts", "start_seed", "xtol_rel", "ftol_rel", "population",
+                    "failure_penalty", "tuning_seeds", "heldout_seeds"});
+    r.Str(*sw, P, "name", s.name);
+    r.Str(*sw, P, "description", s.description);
+    if (r.Str(*sw, P, "base", s.base_path) && !s.base_path.empty()) {
+      std::filesystem::path bp(s.base_path);
+      if (bp.is_relative()) bp = std::filesystem::path(origin).parent_path() / bp;
+      s.base_path = bp.string();
+      try {
+        s.base_toml = ReadTextFile(s.base_path);
+        LoadToml(s.base_toml, s.base_path, s.base);
+        Validate(s.base, s.base_path);
+      } catch (const ConfigError& e) {
+        r.Error(sw->get("base"), "sweep.base", " = \"" + s.base_path + "\": " + e.what());
+      }
+    }
+    if (r.Str(*sw, P, "algorithm", s.algorithm) && !FindAlgorithm(s.algorithm))
+      r.Error(sw->get("algorithm"), "sweep.algorithm", " = \"" + s.algorithm + "\": unknown (choices: " + Choices() + ")");
+    if (r.Str(*sw, P, "local_algorithm", s.local_algorithm)) {
+      const AlgorithmInfo* a = FindAlgorithm(s.local_algorithm);
+      if (!a || !a->local)
+        r.Error(sw->get("local_algorithm"), "sweep.local_algorithm",
+                " = \"" + s.local_algorithm + "\": unknown local algorithm (choices: " + Choices(true) + ")");
+      else if (s.algorithm != "G_MLSL_LDS")
+        r.Error(sw->get("local_algorithm"), "sweep.local_algorithm",
+                " = \"" + s.local_algorithm + "\": only used by algorithm = \"G_MLSL_LDS\"");
+    }
+    if (s.algorithm == "G_MLSL_LDS" && s.local_algorithm.empty()) s.local_algorithm = "LN_BOBYQA";
+    std::int64_t iv;
+    if (r.Int(*sw, P, "maxeval", iv, 1, 1000000)) s.maxeval = static_cast<int>(iv);
+    if (r.Int(*sw, P, "local_maxeval", iv, 0, 1000000)) s.local_maxeval = static_cast<int>(iv);
+    if (r.Int(*sw, P, "starts", iv, 1, 1000)) s.starts = static_cast<int>(iv);
+    if (r.Int(*sw, P, "start_seed", iv, 0, std::numeric_limits<std::int64_t>::max())) s.start_seed = iv;
+    if (r.Int(*sw, P, "population", iv, 0, 100000)) s.population = static_cast<int>(iv);
+    double dv;
+    if (r.Real(*sw, P, "maxtime", dv)) {
+      if (dv < 0) r.Error(sw->get("maxtime"), "sweep.maxtime", " = " + Num(dv) + ": must be >= 0 (0: no limit)");
+      else s.maxtime = dv;
+    }
+    if (r.Real(*sw, P, "xtol_rel", dv)) {
+      if (dv < 0) r.Error(sw->get("xtol_rel"), "sweep.xtol_rel", " = " + Num(dv) + ": must be >= 0");
+      else s.xtol_rel = dv;
+    }
+    if (r.Real(*sw, P, "ftol_rel", dv)) {
+      if (dv < 0) r.Error(sw->get("ftol_rel"), "sweep.ftol_rel", " = " + Num(dv) + ": must be >= 0");
+      else s.ftol_rel = dv;
+    }
+    if (r.Real(*sw, P, "failure_penalty", dv)) {
+      if (!(dv > 1)) r.Error(sw->get("failure_penalty"), "sweep.failure_penalty", " = " + Num(dv) + ": must be > 1");
+      else s.failure_penalty = dv;
+    }
+    r.Seeds(*sw, P, "tuning_seeds", s.tuning_seeds);
+    r.Seeds(*sw, P, "heldout_seeds", s.heldout_seeds);
+    for (std::uint64_t h : s.heldout_seeds)
+      if (std::find(s.tuning_seeds.begin(), s.tuning_seeds.end(), h) != s.tuning_seeds.end())
+        r.Error(sw->get("heldout_seeds"), "sweep.heldout_seeds",
+                " contains " + std::to_string(h) + ": held-out seeds must not be tuning seeds");
+  }
+
+  // [params.NAME]
+  std::map<std::string, double> fields;
+  {
+    SimConfig c = s.base;
+    for (const auto& [p, v] : RealConfigFields(c)) fields[p] = v;
+  }
+  std::vector<Parameter> params;
+  const toml::table* pt = doc["params"].as_table();
+  if (!pt || pt->empty()) {
+    r.Error(doc.get("params"), "[params]", ": missing or empty (at least one [params.NAME] table with path, lower, upper)");
+  } else {
+    std::set<std::string> paths;
+    for (auto&& [k, v] : *pt) {
+      const std::string P = "params." + std::string(k.str()) + ".";
+      const toml::table* t = v.as_table();
+      if (!t) {
+        r.Error(&v, "params." + std::string(k.str()), ": must be a table (path, lower, upper, scale, initial)");
+        continue;
+      }
+      r.Keys(*t, P, {"path", "lower", "upper", "scale", "initial"});
+      Parameter p;
+      p.name = std::string(k.str());
+      bool ok = r.Str(*t, P, "path", p.path, true);
+      if (ok && !fields.count(p.path)) {
+        r.Error(t->get("path"), P + "path", " = \"" + p.path + "\": not a real-valued config path "
+                "(see `tiltsitter airframe`; e.g. controller.pivot.k1, controller.indi.ref_err_q)");
+        ok = false;
+      }
+      if (ok && !paths.insert(p.path).second) {
+        r.Error(t->get("path"), P + "path", " = \"" + p.path + "\": tuned by two parameters");
+        ok = false;
+      }
+      ok = r.Real(*t, P, "lower", p.lower, true) & ok;
+      ok = r.Real(*t, P, "upper", p.upper, true) & ok;
+      std::string scale = "lin";
+      if (r.Str(*t, P, "scale", scale)) {
+        if (scale != "lin" && scale != "log") {
+          r.Error(t->get("scale"), P + "scale", " = \"" + scale + "\": must be \"lin\" or \"log\"");
+          ok = false;
+        }
+      }
+      p.scale = scale == "log" ? Scale::kLog : Scale::kLinear;
+      if (ok && !(p.lower < p.upper)) {
+        r.Error(t->get("lower"), P + "lower", " = " + Num(p.lower) + ": must be < upper = " + Num(p.upper));
+        ok = false;
+      }
+      if (ok && p.scale == Scale::kLog && !(p.lower > 0)) {
+        r.Error(t->get("lower"), P + "lower", " = " + Num(p.lower) + ": must be > 0 for scale = \"log\"");
+        ok = false;
+      }
+      if (!ok) continue;
+      if (r.Real(*t, P, "initial", p.initial)) {
+        if (p.initial < p.lower || p.initial > p.upper) {
+          r.Error(t->get("initial"), P + "initial",
+                  " = " + Num(p.initial) + ": must be in [lower, upper] = [" + Num(p.lower) + ", " + Num(p.upper) + "]");
+          continue;
+        }
+      } else {
+        p.initial = fields[p.path];
+        if (p.initial < p.lower || p.initial > p.upper) {
+          r.Error(t, P + "lower", " = " + Num(p.lower) + ", upper = " + Num(p.upper) + ": the base value " + p.path +
+                  " = " + Num(p.initial) + " is outside the bounds (widen them or set initial)");
+          continue;
+        }
+      }
+      // Each bound must itself be a valid value of the field.
+      for (double b : {p.lower, p.upper}) {
+        try {
+          ApplyOverrides(s.base, {{p.path, b}}, origin);
+        } catch (const ConfigError& e) {
+          std::string what = e.what();
+          const size_t c = what.find(": ");
+          r.Error(t, P + (b == p.lower ? "lower" : "upper"),
+                  " = " + Num(b) + ": invalid value of " + p.path + " (" + (c == std::string::npos ? what : what.substr(c + 2)) + ")");
+        }
+      }
+      params.push_back(p);
+    }
+  }
+  s.space = ParameterSpace(params);
+
+  // [scenarios.NAME]
+  const toml::table* st = doc["scenarios"].as_table();
+  std::map<std::string, int> scenario_index;
+  if (!st || st->empty()) {
+    r.Error(doc.get("scenarios"), "[scenarios]", ": missing or empty (at least one [scenarios.NAME] table with metrics)");
+  } else {
+    for (auto&& [k, v] : *st) {
+      const std::string name(k.str());
+      const std::string P = "scenarios." + name + ".";
+      const toml::table* t = v.as_table();
+      if (!t) {
+        r.Error(&v, "scenarios." + name, ": must be a table (weight, wind, max_time, metrics)");
+        continue;
+      }
+      r.Keys(*t, P, {"weight", "wind", "max_time", "metrics"});
+      ScenarioSpec sc;
+      sc.name = name;
+      Scenario built;
+      try {
+        built = MakeScenario(name);
+      } catch (const ConfigError& e) {
+        r.Error(&v, "scenarios." + name, std::string(": ") + e.what());
+        continue;
+      }
+      double dv;
+      if (r.Real(*t, P, "weight", dv)) {
+        if (!(dv > 0)) r.Error(t->get("weight"), P + "weight", " = " + Num(dv) + ": must be > 0");
+        else sc.weight = dv;
+      }
+      if (r.Real(*t, P, "max_time", dv)) {
+        if (!(dv > 0)) r.Error(t->get("max_time"), P + "max_time", " = " + Num(dv) + ": must be > 0 s");
+        else sc.max_time = dv;
+      }
+      if (r.Str(*t, P, "wind", sc.wind) && sc.wind != "base") {
+        try {
+          WindPreset(sc.wind);
+        } catch (const std::exception& e) {
+          r.Error(t->get("wind"), P + "wind", " = \"" + sc.wind + "\": " + e.what() + " (or \"base\": the base file's wind)");
+        }
+      }
+      const toml::table* mt = t->get("metrics") ? t->get("metrics")->as_table() : nullptr;
+      if (!mt || mt->empty()) {
+        r.Error(t->get("metrics") ? t->get("metrics") : t, P + "metrics",
+                ": must be a non-empty table metric = weight");
+      } else {
+        for (auto&& [mk, mv] : *mt) {
+          const std::string mn(mk.str());
+          const int idx = MetricIndex(mn);
+          std::string list;
+          for (const char* n : kMetricNames) list += (list.empty() ? "" : ", ") + std::string(n);
+          if (idx < 0 || mn == "success" || mn == "progress") {
+            r.Error(&mv, P + "metrics." + mn, ": unknown metric (choices: " + list.substr(list.find("pos_")) + ")");
+            continue;
+          }
+          if ((mn == "overshoot_deg" || mn == "handover_time") && !built.on_ground) {
+            r.Error(&mv, P + "metrics." + mn, ": scenario " + name + " has no pivot take-off");
+            continue;
+          }
+          double w;
+          if (!r.Real(*mt, P + "metrics.", mn.c_str(), w)) continue;
+          if (!(w > 0)) {
+            r.Error(&mv, P + "metrics." + mn, " = " + Num(w) + ": weight must be > 0");
+            continue;
+          }
+          sc.metrics.emplace_back(idx, w);
+        }
+      }
+      scenario_index[name] = static_cast<int>(s.scenarios.size());
+      s.scenarios.push_back(sc);
+    }
+  }
+
+  // [constraints.NAME]
+  if (const toml::node* cn = doc.get("constraints")) {
+    const toml::table* ct = cn->as_table();
+    if (!ct) {
+      r.Error(cn, "constraints", ": must be a table of [constraints.NAME] tables");
+    } else {
+      for (auto&& [k, v] : *ct) {
+        const std::string P = "constraints." + std::string(k.str()) + ".";
+        const toml::table* t = v.as_table();
+        if (!t) {
+          r.Error(&v, "constraints." + std::string(k.str()), ": must be a table (metric, max, scenario)");
+          continue;
+        }
+        r.Keys(*t, P, {"metric", "max", "scenario"});
+        ConstraintSpec c;
+        c.name = std::string(k.str());
+        std::string metric, scen;
+        bool ok = r.Str(*t, P, "metric", metric, true);
+        if (ok && ((c.metric = MetricIndex(metric)) < 0)) {
+          r.Error(t->get("metric"), P + "metric", " = \"" + metric + "\": unknown metric");
+          ok = false;
+        }
+        ok = r.Real(*t, P, "max", c.max, true) & ok;
+        if (r.Str(*t, P, "scenario", scen)) {
+          auto it = scenario_index.find(scen);
+          if (it == scenario_index.end()) {
+            r.Error(t->get("scenario"), P + "scenario", " = \"" + scen + "\": not one of the sweep's scenarios");
+            ok = false;
+          } else {
+            c.scenario = it->second;
+          }
+        }
+        if (ok) s.constraints.push_back(c);
+      }
+      if (!ct->empty() && !AlgorithmTakesConstraints(s.algorithm))
+        r.Error(cn, "constraints", ": algorithm = \"" + s.algorithm +
+                "\" takes no constraints (use LN_COBYLA or GN_ISRES)");
+    }
+  }
+  if (s.algorithm == "LN_BOBYQA" && pt && pt->size() == 1)
+    r.Error(sw ? sw->get("algorithm") : nullptr, "sweep.algorithm",
+            " = \"LN_BOBYQA\": needs at least 2 parameters (use LN_SBPLX or LN_COBYLA for one)");
+  if (!r.errors.empty()) {
+    std::string msg;
+    for (const auto& e : r.errors) msg += (msg.empty() ? "" : "\n") + e;
+    throw ConfigError(msg);
+  }
+  return s;
+}
+
+SweepSpec LoadSweepFile(const std::string& path) { return LoadSweep(ReadTextFile(path), path); }
+
+Tuner::Tuner(SweepSpec spec, int threads)
+    : spec_(std::move(spec)),
+      objective_(spec_.base, spec_.scenarios, spec_.constraints, spec_.failure_penalty),
+      pool_(std::make_unique<ThreadPool>(std::max(1, threads))) {
+  runner_ = [this](const std::vector<FlightJob>& jobs) { return RunLocal(jobs); };
+}
+
+std::vector<Metrics> Tuner::RunLocal(const std::vector<FlightJob>& jobs) {
+  std::vector<Metrics> out(jobs.size());
+  pool_->ParallelFor(jobs.size(), [&](std::size_t i) {
+    try {
+      out[i] = FlyMetrics(spec_.base, spec_.scenarios[jobs[i].scenario], jobs[i].overrides, jobs[i].seed);
+    } catch (const ConfigError&) {
+      out[i] = FailedMetrics();
+    }
+  });
+  return out;
+}
+
+std::vector<Metrics> Tuner::Baseline(const std::vector<Metrics>* flights) {
+  const auto jobs = objective_.Jobs({}, spec_.tuning_seeds);
+  std::vector<Metrics> f;
+  if (flights) {
+    if (flights->size() != jobs.size())
+      throw ConfigError("recorded baseline has " + std::to_string(flights->size()) + " flights, the sweep needs " +
+                        std::to_string(jobs.size()));
+    f = *flights;
+  } else {
+    f = runner_(jobs);
+  }
+  objective_.SetBaseline(f, static_cast<int>(spec_.tuning_seeds.size()));
+  return f;
+}
+
+Evaluation Tuner::Evaluate(const std::vector<double>& x) {
+  const auto jobs = objective_.Jobs(spec_.space.Overrides(x), spec_.tuning_seeds);
+  const auto flights = runner_(jobs);
+  if (flights.size() != jobs.size()) throw std::runtime_error("flight runner returned a wrong number of results");
+  return objective_.Reduce(flights, static_cast<int>(spec_.tuning_seeds.size()));
+}
+
+std::vector<double> Tuner::StartPoint(int s) const {
+  if (s == 0) return spec_.space.Initial();
+  std::uint64_t state = spec_.start_seed * 0x100000001B3ull + static_cast<std::uint64_t>(s);
+  std::vector<double> u(spec_.space.size());
+  for (auto& v : u) v = static_cast<double>(SplitMix(state) >> 11) * 0x1.0p-53;
+  return spec_.space.FromUnit(u);
+}
+
+namespace {
+
+struct RunData {
+  Tuner* tuner;
+  int start;
+  int next = 0;
+  const std::map<std::pair<int, int>, const EvalRecord*>* recorded;
+  const std::function<void(const EvalRecord&)>* on_eval;
+  std::vector<EvalRecord>* all;
+  std::vector<double> last_u;
+  Evaluation last;
+  std::exception_ptr error;
+  nlopt::opt* opt = nullptr;
+};
+
+const Evaluation& EvaluateAt(RunData& d, const double* u) {
+  const int n = d.tuner->spec().space.size();
+  std::vector<double> uv(u, u + n);
+  if (!d.last_u.empty() && uv == d.last_u) return d.last;
+  const std::vector<double> x = d.tuner->spec().space.FromUnit(uv);
+  EvalRecord rec;
+  rec.start = d.start;
+  rec.eval = d.next++;
+  rec.x = x;
+  auto it = d.recorded->find({rec.start, rec.eval});
+  if (it != d.recorded->end()) {
+    if (it->second->x != x) {
+      std::string msg = "history: start " + std::to_string(rec.start) + ", evaluation " + std::to_string(rec.eval) +
+                        " was recorded at a different point (the sweep or the code changed); "
+                        "run without --resume in a new directory";
+      throw ConfigError(msg);
+    }
+    rec = *it->second;
+    rec.replayed = true;
+  } else {
+    const auto t0 = std::chrono::steady_clock::now();
+    rec.result = d.tuner->Evaluate(x);
+    rec.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    rec.feasible = true;
+    for (double g : rec.result.constraints) rec.feasible = rec.feasible && g <= 0;
+    (*d.on_eval)(rec);
+  }
+  d.all->push_back(rec);
+  d.last_u = uv;
+  d.last = rec.result;
+  return d.last;
+}
+
+double ObjectiveFn(unsigned, const double* u, double*, void* data) {
+  RunData& d = *static_cast<RunData*>(data);
+  try {
+    return EvaluateAt(d, u).cost;
+  } catch (...) {
+    if (!d.error) d.error = std::current_exception();
+    d.opt->force_stop();
+    return 1e300;
+  }
+}
+
+struct ConstraintData {
+  RunData* run;
+  int index;
+};
+
+double ConstraintFn(unsigned, const double* u, double*, void* data) {
+  ConstraintData& c = *static_cast<ConstraintData*>(data);
+  try {
+    return EvaluateAt(*c.run, u).constraints[c.index];
+  } catch (...) {
+    if (!c.run->error) c.run->error = std::current_exception();
+    c.run->opt->force_stop();
+    return 0;
+  }
+}
+
+}  // namespace
+
+TuneResult Tuner::Run(const std::vector<EvalRecord>& history, const std::function<void(const EvalRecord&)>& on_eval) {
+  if (!objective_.has_baseline()) throw std::logic_error("Tuner::Run: Baseline() first");
+  std::map<std::pair<int, int>, const EvalRecord*> recorded;
+  for (const auto& r : history) {
+    if (r.start < 0 || r.start >= spec_.starts)
+      throw ConfigError("history: start " + std::to_string(r.start) + " is not a start of this sweep (starts = " +
+                        std::to_string(spec_.starts) + ")");
+    if (static_cast<int>(r.x.size()) != spec_.space.size())
+      throw ConfigError("history: start " + std::to_string(r.start) + ", evaluation " + std::to_string(r.eval) +
+                        " has " + std::to_string(r.x.size()) + " parameters, the sweep " +
+                        std::to_string(spec_.space.size()));
+    if (!recorded.emplace(std::make_pair(r.start, r.eval), &r).second)
+      throw ConfigError("history: start " + std::to_string(r.start) + ", evaluation " + std::to_string(r.eval) +
+                        " is recorded twice");
+  }
+  const int n = spec_.space.size();
+  const AlgorithmInfo* info = FindAlgorithm(spec_.algorithm);
+  if (!info) throw ConfigError("algorithm " + spec_.algorithm + ": unknown");
+  std::vector<EvalRecord> all;
+  TuneResult res;
+  for (int s = 0; s < spec_.starts; ++s) {
+    nlopt::opt opt(info->alg, n);
+    opt.set_lower_bounds(std::vector<double>(n, 0.0));
+    opt.set_upper_bounds(std::vector<double>(n, 1.0));
+    opt.set_maxeval(spec_.maxeval);
+    if (spec_.maxtime > 0) opt.set_maxtime(spec_.maxtime);
+    if (spec_.xtol_rel > 0) opt.set_xtol_rel(spec_.xtol_rel);
+    if (spec_.ftol_rel > 0) opt.set_ftol_rel(spec_.ftol_rel);
+    if (spec_.population > 0) opt.set_population(spec_.population);
+    if (info->alg == nlopt::G_MLSL_LDS) {
+      nlopt::opt local(FindAlgorithm(spec_.local_algorithm)->alg, n);
+      if (spec_.xtol_rel > 0) local.set_xtol_rel(spec_.xtol_rel);
+      if (spec_.ftol_rel > 0) local.set_ftol_rel(spec_.ftol_rel);
+      if (spec_.local_maxeval > 0) local.set_maxeval(spec_.local_maxeval);
+      opt.set_local_optimizer(local);
+    }
+    // Initial step: a tenth of the cube (derivative-free local methods).
+    if (info->local) opt.set_initial_step(std::vector<double>(n, 0.1));
+    nlopt::srand(spec_.start_seed + static_cast<unsigned long>(s));
+    RunData d{this, s, 0, &recorded, &on_eval, &all, {}, {}, nullptr, &opt};
+    opt.set_min_objective(ObjectiveFn, &d);
+    std::vector<ConstraintData> cdata;
+    cdata.reserve(spec_.constraints.size());
+    for (size_t i = 0; i < spec_.constraints.size(); ++i) cdata.push_back({&d, static_cast<int>(i)});
+    for (auto& c : cdata) opt.add_inequality_constraint(ConstraintFn, &c, 0.0);
+    std::vector<double> u = spec_.space.ToUnit(StartPoint(s));
+    double f = 0;
+    nlopt::result r = nlopt::FAILURE;
+    try {
+      r = opt.optimize(u, f);
+    } catch (const nlopt::forced_stop&) {
+      r = nlopt::FORCED_STOP;
+    } catch (const nlopt::roundoff_limited&) {
+      r = nlopt::ROUNDOFF_LIMITED;
+    }
+    if (d.error) std::rethrow_exception(d.error);
+    res.stop_reasons.push_back(ResultName(r));
+  }
+  // Best: the lowest cost among the feasible evaluations (earliest on ties);
+  // without any feasible one, the lowest cost.
+  const EvalRecord* best = nullptr;
+  for (const auto& r : all) {
+    if (!best || (r.feasible && !best->feasible) ||
+        (r.feasible == best->feasible && r.result.cost < best->result.cost))
+      best = &r;
+  }
+  res.evaluations = static_cast<int>(all.size());
+  if (best) {
+    res.best_x = best->x;
+    res.best_cost = best->result.cost;
+    res.best_feasible = best->feasible;
+    res.best_start = best->start;
+    res.best_eval = best->eval;
+  }
+  return res;
+}
+
+Tuner::Comparison Tuner::HeldOut(const std::vector<double>& x) {
+  Objective held(spec_.base, spec_.scenarios, spec_.constraints, spec_.failure_penalty);
+  const int ns = static_cast<int>(spec_.heldout_seeds.size());
+  auto jobs = held.Jobs({}, spec_.heldout_seeds);
+  const auto tuned_jobs = held.Jobs(spec_.space.Overrides(x), spec_.heldout_seeds);
+  jobs.insert(jobs.end(), tuned_jobs.begin(), tuned_jobs.end());
+  const auto flights = runner_(jobs);
+  const std::vector<Metrics> base_f(flights.begin(), flights.begin() + jobs.size() / 2);
+  const std::vector<Metrics> tuned_f(flights.begin() + jobs.size() / 2, flights.end());
+  Comparison c;
+  held.SetBaseline(base_f, ns);
+  const Evaluation eb = held.Reduce(base_f, ns), et = held.Reduce(tuned_f, ns);
+  c.baseline_means = eb.scenario_means;
+  c.tuned_means = et.scenario_means;
+  c.baseline_cost = eb.cost;
+  c.tuned_cost = et.cost;
+  c.baseline_failures = eb.failures;
+  c.tuned_failures = et.failures;
+  return c;
+}
+
+}  // namespace tiltsitter::optim
+
+namespace tiltsitter::optim {
+
+std::string TunedToml(const SweepSpec& spec, const std::vector<double>& x, const std::string& header) {
+  toml::table doc;
+  if (!spec.base_toml.empty()) doc = toml::parse(spec.base_toml, spec.base_path);
+  for (const auto& [path, v] : spec.space.Overrides(x)) {
+    toml::table* t = &doc;
+    size_t start = 0;
+    while (true) {
+      const size_t dot = path.find('.', start);
+      if (dot == std::string::npos) {
+        t->insert_or_assign(path.substr(start), v);
+        break;
+      }
+      const std::string part = path.substr(start, dot - start);
+      if (!t->get(part) || !t->get(part)->is_table()) t->insert_or_assign(part, toml::table{});
+      t = t->get(part)->as_table();
+      start = dot + 1;
+    }
+  }
+  std::ostringstream out;
+  std::istringstream h(header);
+  for (std::string line; std::getline(h, line);) out << "# " << line << "\n";
+  if (!header.empty()) out << "\n";
+  out << doc << "\n";
+  // The text must read back to exactly the tuned configuration.
+  SimConfig check;
+  LoadToml(out.str(), "best.toml", check);
+  const SimConfig want = ApplyOverrides(spec.base, spec.space.Overrides(x), "best.toml");
+  SimConfig a = check, b = want;
+  const auto fa = RealConfigFields(a), fb = RealConfigFields(b);
+  for (size_t i = 0; i < fa.size(); ++i)
+    if (fa[i].second != fb[i].second && !(std::isnan(fa[i].second) && std::isnan(fb[i].second)))
+      throw std::runtime_error("TunedToml: " + fa[i].first + " does not read back exactly");
+  return out.str();
+}
+
+}  // namespace tiltsitter::optim

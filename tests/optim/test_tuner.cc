@@ -1,0 +1,292 @@
+// Tests of the tuner: sweep validation, parameter spaces, the objective's
+// normalisation and penalties, the thread pool, thread-count independence
+// and resuming from a recorded history.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <stdexcept>
+
+#include "tiltsitter/model/config_io.h"
+#include "tiltsitter/optim/objective.h"
+#include "tiltsitter/optim/space.h"
+#include "tiltsitter/optim/thread_pool.h"
+#include "tiltsitter/optim/tuner.h"
+
+using namespace tiltsitter;
+using namespace tiltsitter::optim;
+
+namespace {
+
+// A small sweep: two pivot gains, the pivot take-off cut to 4 s, 2 seeds.
+std::string SmallSweep(const std::string& algorithm = "LN_BOBYQA", int maxeval = 5, const std::string& extra = "") {
+  return "[sweep]\n"
+         "algorithm = \"" + algorithm + "\"\n"
+         "maxeval = " + std::to_string(maxeval) + "\n"
+         "tuning_seeds = [1, 2]\n"
+         "heldout_seeds = [7]\n" + extra +
+         "[params.k1]\npath = \"controller.pivot.k1\"\nlower = 1.0\nupper = 9.0\nscale = \"log\"\n"
+         "[params.k2]\npath = \"controller.pivot.k2\"\nlower = 4.0\nupper = 20.0\n"
+         "[scenarios.pivot_takeoff]\n"
+         "metrics = { overshoot_deg = 1.0, handover_time = 1.0, pos_error_rms = 1.0 }\n";
+}
+
+// Expects LoadSweep to fail with a message containing every string of `parts`.
+void ExpectSweepError(const std::string& text, std::initializer_list<std::string> parts) {
+  try {
+    LoadSweep(text, "bad.toml");
+    ADD_FAILURE() << "no error for:\n" << text;
+  } catch (const ConfigError& e) {
+    const std::string msg = e.what();
+    for (const auto& p : parts) EXPECT_NE(msg.find(p), std::string::npos) << "missing '" << p << "' in: " << msg;
+  }
+}
+
+std::string Replace(std::string s, const std::string& from, const std::string& to) {
+  const size_t i = s.find(from);
+  EXPECT_NE(i, std::string::npos) << from;
+  if (i != std::string::npos) s.replace(i, from.size(), to);
+  return s;
+}
+
+}  // namespace
+
+TEST(Sweep, LoadsTheSmallSweep) {
+  const SweepSpec s = LoadSweep(SmallSweep(), "small.toml");
+  ASSERT_EQ(s.space.size(), 2);
+  EXPECT_EQ(s.space.params()[0].path, "controller.pivot.k1");
+  // Initial point: the base (default) values.
+  EXPECT_EQ(s.space.params()[0].initial, PivotParams{}.k1);
+  EXPECT_EQ(s.space.params()[1].initial, PivotParams{}.k2);
+  EXPECT_EQ(s.tuning_seeds, (std::vector<std::uint64_t>{1, 2}));
+  ASSERT_EQ(s.scenarios.size(), 1u);
+  EXPECT_EQ(s.scenarios[0].metrics.size(), 3u);
+}
+
+TEST(Sweep, BadFilesNameKeyValueAndRule) {
+  ExpectSweepError(Replace(SmallSweep(), "controller.pivot.k1", "controller.pivot.kk1"),
+                   {"bad.toml:", "params.k1.path", "controller.pivot.kk1", "not a real-valued config path"});
+  ExpectSweepError(Replace(SmallSweep(), "lower = 4.0", "lower = 40.0"),
+                   {"params.k2.lower", "40", "must be < upper"});
+  ExpectSweepError(SmallSweep("LN_FOO"), {"sweep.algorithm", "LN_FOO", "unknown", "LN_BOBYQA"});
+  ExpectSweepError(Replace(SmallSweep(), "tuning_seeds = [1, 2]", "tuning_seeds = []"),
+                   {"sweep.tuning_seeds", "non-empty"});
+  ExpectSweepError(Replace(SmallSweep(), "heldout_seeds = [7]", "heldout_seeds = [2]"),
+                   {"sweep.heldout_seeds", "2", "must not be tuning seeds"});
+  ExpectSweepError(Replace(SmallSweep(), "overshoot_deg", "overshot"), {"scenarios.pivot_takeoff.metrics.overshot", "unknown metric"});
+  ExpectSweepError(Replace(SmallSweep(), "[scenarios.pivot_takeoff]", "[scenarios.pivot]"), {"scenarios.pivot", "unknown scenario"});
+  ExpectSweepError(Replace(SmallSweep(), "scale = \"log\"", "scale = \"log2\""), {"params.k1.scale", "log2"});
+  ExpectSweepError(Replace(SmallSweep(), "lower = 1.0", "lower = -1.0"), {"params.k1.lower", "-1", "> 0 for scale = \"log\""});
+  ExpectSweepError(Replace(SmallSweep(), "maxeval = 5", "maxeval = 0"), {"sweep.maxeval", "0", "integer in [1"});
+  ExpectSweepError(SmallSweep() + "bogus = 1\n", {"bogus", "unknown key"});
+  // Constraints need an algorithm that takes them.
+  ExpectSweepError(SmallSweep() + "[constraints.sat]\nmetric = \"saturation_any\"\nmax = 0.02\n",
+                   {"constraints", "LN_BOBYQA", "takes no constraints"});
+  // Base value outside the bounds without an explicit initial point.
+  ExpectSweepError(Replace(SmallSweep(), "lower = 4.0\nupper = 20.0", "lower = 12.0\nupper = 20.0"),
+                   {"params.k2", "base value", "outside the bounds"});
+  // A bound that is not a valid value of the field (k2 must be > 0).
+  ExpectSweepError(Replace(SmallSweep(), "path = \"controller.pivot.k2\"\nlower = 4.0",
+                           "path = \"controller.pivot.k2\"\ninitial = 5.0\nlower = -4.0"),
+                   {"params.k2.lower", "-4", "invalid value of controller.pivot.k2"});
+  // Every problem is reported at once.
+  try {
+    LoadSweep(Replace(SmallSweep("LN_FOO"), "lower = 4.0", "lower = 40.0"), "bad.toml");
+    FAIL();
+  } catch (const ConfigError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("LN_FOO"), std::string::npos);
+    EXPECT_NE(msg.find("params.k2.lower"), std::string::npos);
+  }
+}
+
+TEST(Space, UnitMapsLinAndLogScales) {
+  ParameterSpace sp({{"a", "x", 1.0, 100.0, Scale::kLog, 10.0}, {"b", "y", -2.0, 6.0, Scale::kLinear, 0.0}});
+  const auto x = sp.FromUnit({0.5, 0.25});
+  // Log scale: the middle of the cube is the geometric mean of the bounds.
+  EXPECT_NEAR(x[0], 10.0, 1e-12);
+  EXPECT_DOUBLE_EQ(x[1], 0.0);
+  const auto u = sp.ToUnit(x);
+  EXPECT_NEAR(u[0], 0.5, 1e-15);
+  EXPECT_NEAR(u[1], 0.25, 1e-15);
+  // The ends map exactly onto the bounds.
+  EXPECT_EQ(sp.FromUnit({0.0, 1.0}), (std::vector<double>{1.0, 6.0}));
+  EXPECT_EQ(sp.FromUnit({1.0, 0.0}), (std::vector<double>{100.0, -2.0}));
+  // The initial point comes back exactly.
+  ParameterSpace sp3({{"c", "z", 1.0, 9.0, Scale::kLog, 3.0}, {"d", "w", 0.1, 0.7, Scale::kLog, 0.3}});
+  EXPECT_EQ(sp3.FromUnit(sp3.ToUnit({3.0, 0.3})), (std::vector<double>{3.0, 0.3}));
+}
+
+TEST(Space, OverridesMatchTheTomlLoader) {
+  // Independent path: the same values through the TOML loader (degrees converted by it).
+  SimConfig viaToml;
+  LoadToml("[controller.pivot]\nk1 = 4.5\n[controller.schedule]\nhover_end_deg = -40.0\n", "t", viaToml);
+  const SimConfig viaSet = ApplyOverrides(SimConfig{}, {{"controller.pivot.k1", 4.5},
+                                                        {"controller.schedule.hover_end_deg", -40.0}}, "t");
+  EXPECT_EQ(viaSet.controller.pivot.k1, viaToml.controller.pivot.k1);
+  EXPECT_EQ(viaSet.controller.schedule.hover_end, viaToml.controller.schedule.hover_end);
+  EXPECT_THROW(ApplyOverrides(SimConfig{}, {{"controller.pivot.nope", 1.0}}, "t"), ConfigError);
+  EXPECT_THROW(ApplyOverrides(SimConfig{}, {{"controller.pivot.k1", -1.0}}, "t"), ConfigError);
+}
+
+TEST(ThreadPool, RunsEveryIndexOnceAndRethrows) {
+  for (int threads : {1, 2, 4}) {
+    ThreadPool pool(threads);
+    std::vector<std::atomic<int>> hits(1000);
+    pool.ParallelFor(hits.size(), [&](std::size_t i) { hits[i]++; });
+    for (auto& h : hits) EXPECT_EQ(h.load(), 1);
+    EXPECT_THROW(pool.ParallelFor(10, [](std::size_t i) { if (i == 3) throw std::runtime_error("x"); }),
+                 std::runtime_error);
+    // Still usable after an exception.
+    std::atomic<int> n{0};
+    pool.ParallelFor(7, [&](std::size_t) { n++; });
+    EXPECT_EQ(n.load(), 7);
+  }
+}
+
+TEST(Objective, BaselineCostsOneAndFailuresAreFiniteAndGraded) {
+  ScenarioSpec sc;
+  sc.name = "hover";
+  sc.metrics = {{MetricIndex("pos_error_rms"), 2.0}, {MetricIndex("saturation_any"), 1.0}};
+  const double P = 10.0;
+  Objective obj(SimConfig{}, {sc}, {}, P);
+  Metrics ok{};
+  ok[0] = 1;
+  ok[1] = 1;
+  ok[MetricIndex("pos_error_rms")] = 0.2;
+  ok[MetricIndex("saturation_any")] = 0.0;  // zero baseline: the floor keeps the ratio finite
+  Metrics failed_early = FailedMetrics(), failed_late = FailedMetrics();
+  failed_early[1] = 0.1;
+  failed_late[1] = 0.9;
+  // Baseline: one success, one failure (the failure is left out of the baseline means).
+  obj.SetBaseline({ok, failed_late}, 2);
+  EXPECT_EQ(obj.Reduce({ok, failed_late}, 2).cost, 1.0);
+  // Halving the error: (0.1 + 0.01) / (0.2 + 0.01) on a weight of 2 of 3.
+  Metrics better = ok;
+  better[MetricIndex("pos_error_rms")] = 0.1;
+  const double raw_base = (1.0 + P * (2 - 0.9)) / 2;
+  const double raw_better = ((2.0 * 0.11 / 0.21 + 1.0) / 3.0 + P * (2 - 0.9)) / 2;
+  EXPECT_NEAR(obj.Reduce({better, failed_late}, 2).cost, raw_better / raw_base, 1e-14);
+  // Failures: finite, above any success, earlier failures cost more.
+  const double c_early = obj.Reduce({failed_early, failed_early}, 2).cost;
+  const double c_late = obj.Reduce({failed_late, failed_late}, 2).cost;
+  EXPECT_TRUE(std::isfinite(c_early));
+  EXPECT_GT(c_early, c_late);
+  Metrics awful = ok;
+  awful[MetricIndex("pos_error_rms")] = 1e300;
+  EXPECT_LE(obj.Reduce({awful, awful}, 2).cost, c_late);
+  // Every baseline flight failing: no normalisation possible, a clear error.
+  Objective obj2(SimConfig{}, {sc}, {}, P);
+  EXPECT_THROW(obj2.SetBaseline({failed_late, failed_late}, 2), ConfigError);
+}
+
+namespace {
+
+std::vector<EvalRecord> RunSweep(const std::string& text, int threads, TuneResult* out,
+                                 const std::vector<EvalRecord>& history = {}) {
+  Tuner t(LoadSweep(text, "small.toml"), threads);
+  t.Baseline();
+  std::vector<EvalRecord> recs;
+  *out = t.Run(history, [&](const EvalRecord& r) { recs.push_back(r); });
+  return recs;
+}
+
+void ExpectSameRecords(const std::vector<EvalRecord>& a, const std::vector<EvalRecord>& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].start, b[i].start);
+    EXPECT_EQ(a[i].eval, b[i].eval);
+    EXPECT_EQ(a[i].x, b[i].x) << i;
+    EXPECT_EQ(a[i].result.cost, b[i].result.cost) << i;  // bitwise
+    EXPECT_EQ(a[i].result.scenario_means, b[i].result.scenario_means) << i;
+    EXPECT_EQ(a[i].result.constraints, b[i].result.constraints) << i;
+  }
+}
+
+}  // namespace
+
+TEST(Tuner, HistoryIsIdenticalForOneAndTwoThreads) {
+  TuneResult r1, r2;
+  const auto h1 = RunSweep(SmallSweep("LN_BOBYQA", 4), 1, &r1);
+  const auto h2 = RunSweep(SmallSweep("LN_BOBYQA", 4), 2, &r2);
+  ASSERT_EQ(h1.size(), 4u);
+  ExpectSameRecords(h1, h2);
+  EXPECT_EQ(r1.best_x, r2.best_x);
+  // The first evaluation is the initial point = the baseline: cost exactly 1.
+  EXPECT_EQ(h1[0].result.cost, 1.0);
+  // The optimiser moved: not every point is the same.
+  EXPECT_NE(h1[0].x, h1[1].x);
+}
+
+TEST(Tuner, ResumeReplaysTheHistoryAndEndsWhereAFullRunEnds) {
+  const std::string text = SmallSweep("LN_SBPLX", 3, "starts = 2\n");
+  TuneResult full, resumed;
+  const auto h = RunSweep(text, 2, &full);
+  ASSERT_EQ(h.size(), 6u);
+  // Interrupted after 4 evaluations (the second start's first one recorded).
+  std::vector<EvalRecord> partial(h.begin(), h.begin() + 4);
+  const auto rest = RunSweep(text, 2, &resumed, partial);
+  ASSERT_EQ(rest.size(), 2u);  // only the missing ones are flown
+  EXPECT_EQ(rest[0].start, 1);
+  EXPECT_EQ(rest[0].eval, 1);
+  ExpectSameRecords(std::vector<EvalRecord>(h.begin() + 4, h.end()), rest);
+  EXPECT_EQ(full.best_x, resumed.best_x);
+  EXPECT_EQ(full.best_cost, resumed.best_cost);
+  EXPECT_EQ(resumed.evaluations, 6);
+  // A history from another sweep is rejected, not silently mixed in.
+  std::vector<EvalRecord> wrong = partial;
+  wrong[1].x[0] += 0.5;
+  TuneResult dummy;
+  EXPECT_THROW(RunSweep(text, 1, &dummy, wrong), ConfigError);
+}
+
+TEST(Tuner, CobylaReportsConstraintValues) {
+  const std::string text = SmallSweep("LN_COBYLA", 3) +
+                           "[constraints.sat]\nmetric = \"saturation_any\"\nmax = 0.02\n";
+  TuneResult r;
+  const auto h = RunSweep(text, 2, &r);
+  ASSERT_EQ(h.size(), 3u);
+  for (const auto& e : h) {
+    ASSERT_EQ(e.result.constraints.size(), 1u);
+    // g = seed mean of the saturation - 0.02
+    EXPECT_EQ(e.result.constraints[0], e.result.scenario_means[0][MetricIndex("saturation_any")] - 0.02);
+    EXPECT_EQ(e.feasible, e.result.constraints[0] <= 0);
+  }
+}
+
+TEST(Tuner, StartPointsAreDeterministicAndInsideTheBounds) {
+  Tuner a(LoadSweep(SmallSweep("LN_SBPLX", 3, "starts = 3\nstart_seed = 5\n"), "s.toml"), 1);
+  Tuner b(LoadSweep(SmallSweep("LN_SBPLX", 3, "starts = 3\nstart_seed = 5\n"), "s.toml"), 1);
+  EXPECT_EQ(a.StartPoint(0), a.spec().space.Initial());
+  EXPECT_EQ(a.StartPoint(2), b.StartPoint(2));
+  EXPECT_NE(a.StartPoint(1), a.StartPoint(2));
+  for (int s = 0; s < 3; ++s) {
+    const auto x = a.StartPoint(s);
+    for (int i = 0; i < 2; ++i) {
+      EXPECT_GE(x[i], a.spec().space.params()[i].lower);
+      EXPECT_LE(x[i], a.spec().space.params()[i].upper);
+    }
+  }
+}
+
+TEST(Tuner, TunedTomlReadsBackExactlyWithTheBaseFile) {
+  // Degrees in the file, a base file with a choice field: best.toml must give
+  // exactly the configuration that was flown.
+  const std::string dir = std::string(TILTSITTER_SOURCE_DIR) + "/experiments/sweeps/";
+  const SweepSpec s = LoadSweepFile(dir + "schedule_shape.toml");
+  ASSERT_EQ(s.space.size(), 4);
+  EXPECT_EQ(s.base.controller.schedule.tilt.shape, "smoothstep");
+  const std::vector<double> x = {-47.123456789, 12.3, -61.0000001, 33.3};
+  const std::string text = TunedToml(s, x, "header line");
+  SimConfig back;
+  LoadToml(text, "best.toml", back);
+  const SimConfig want = ApplyOverrides(s.base, s.space.Overrides(x), "x");
+  EXPECT_EQ(back.controller.schedule.tilt.shape, "smoothstep");
+  EXPECT_EQ(back.controller.schedule.elevon.center, want.controller.schedule.elevon.center);
+  EXPECT_EQ(back.controller.schedule.tilt.width, want.controller.schedule.tilt.width);
+  EXPECT_EQ(text.rfind("# header line", 0), 0u);
+  // The base values given back leave the configuration bit-exact (deg -> rad -> deg).
+  const SimConfig same = ApplyOverrides(s.base, s.space.Overrides(s.space.Initial()), "x");
+  EXPECT_EQ(same.controller.schedule.tilt.center, s.base.controller.schedule.tilt.center);
+  EXPECT_EQ(same.controller.schedule.elevon.width, s.base.controller.schedule.elevon.width);
+}

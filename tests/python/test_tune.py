@@ -1,0 +1,197 @@
+"""`tiltsitter tune`: history, best.toml, resume after SIGKILL, Dask, thread counts, bad input."""
+import csv
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+import tiltsitter
+from tiltsitter import _core
+from tiltsitter.tune import read_history
+
+# A small sweep: two pivot gains on the pivot take-off, 2 tuning seeds (about 0.3 s per flight).
+SWEEP = """
+[sweep]
+name = "small"
+algorithm = "{alg}"
+maxeval = {maxeval}
+starts = {starts}
+tuning_seeds = [1, 2]
+heldout_seeds = [11, 12]
+
+[params.k1]
+path = "controller.pivot.k1"
+lower = 1.0
+upper = 9.0
+scale = "log"
+
+[params.k2]
+path = "controller.pivot.k2"
+lower = 4.0
+upper = 20.0
+
+[scenarios.pivot_takeoff]
+metrics = {{ overshoot_deg = 1.0, handover_time = 1.0 }}
+"""
+
+
+def sweep_file(tmp_path, alg="LN_BOBYQA", maxeval=4, starts=1, name="sweep.toml"):
+    p = tmp_path / name
+    p.write_text(SWEEP.format(alg=alg, maxeval=maxeval, starts=starts))
+    return p
+
+
+def run(*args, **kw):
+    return subprocess.run([sys.executable, "-m", "tiltsitter", "tune", *map(str, args)],
+                          capture_output=True, text=True, **kw)
+
+
+def history(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def without_wall_time(rows):
+    return [{k: v for k, v in r.items() if k != "wall_time_s"} for r in rows]
+
+
+def test_tune_writes_history_best_and_report(tmp_path):
+    sweep = sweep_file(tmp_path)
+    out = tmp_path / "out"
+    r = run(sweep, "--out", out, "--threads", "2")
+    assert r.returncode == 0, r.stderr
+    rows = history(out / "history.csv")
+    assert len(rows) == 4
+    assert [int(x["eval"]) for x in rows] == [0, 1, 2, 3]
+    assert float(rows[0]["cost"]) == 1.0  # the initial point is the baseline
+    for x in rows:
+        assert 1.0 <= float(x["k1"]) <= 9.0 and 4.0 <= float(x["k2"]) <= 20.0
+        assert float(x["wall_time_s"]) > 0
+        assert x["pivot_takeoff.success"] in ("0.0", "0.5", "1.0")
+    best = min(rows, key=lambda x: float(x["cost"]))
+    # best.toml flies the best parameters: loadable by `fly --params`, values exact.
+    cfg = tiltsitter.load_config(out / "best.toml")
+    fields = {f["path"]: f["value"] for f in cfg.fields()}
+    assert fields["controller.pivot.k1"] == float(best["k1"])
+    assert fields["controller.pivot.k2"] == float(best["k2"])
+    report = (out / "report.md").read_text()
+    assert "held-out seeds" in report and "overshoot_deg" in report
+    assert (out / "convergence.png").stat().st_size > 0
+    assert "[tune] eval 4/4" in r.stderr
+    fly = subprocess.run([sys.executable, "-m", "tiltsitter", "fly", "pivot_takeoff", "--params",
+                          str(out / "best.toml"), "--out", str(tmp_path / "fly")], capture_output=True, text=True)
+    assert fly.returncode == 0, fly.stderr
+
+
+def test_history_is_identical_for_one_and_two_threads(tmp_path):
+    sweep = sweep_file(tmp_path, alg="LN_SBPLX", maxeval=3)
+    for n in (1, 2):
+        r = run(sweep, "--out", tmp_path / f"t{n}", "--threads", n)
+        assert r.returncode == 0, r.stderr
+    a, b = history(tmp_path / "t1" / "history.csv"), history(tmp_path / "t2" / "history.csv")
+    assert without_wall_time(a) == without_wall_time(b)
+    assert (tmp_path / "t1" / "best.toml").read_text() == (tmp_path / "t2" / "best.toml").read_text()
+
+
+def test_sigkill_and_resume_finish_with_no_evaluation_lost_or_repeated(tmp_path):
+    sweep = sweep_file(tmp_path, alg="LN_SBPLX", maxeval=4, starts=2)
+    full = tmp_path / "full"
+    assert run(sweep, "--out", full, "--threads", "2").returncode == 0
+    out = tmp_path / "killed"
+    p = subprocess.Popen([sys.executable, "-m", "tiltsitter", "tune", str(sweep), "--out", str(out),
+                          "--threads", "2"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    hist = out / "history.csv"
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        if hist.is_file() and len(history(hist)) >= 3:
+            break
+        time.sleep(0.05)
+    p.send_signal(signal.SIGKILL)
+    p.wait()
+    n_before = len(history(hist))
+    assert 3 <= n_before < 8, "the run was not interrupted mid-way"
+    assert not (out / "best.toml").exists()
+    # Without --resume the recorded history is not overwritten.
+    again = run(sweep, "--out", out)
+    assert again.returncode == 1 and "--resume" in again.stderr
+    r = run(sweep, "--out", out, "--resume", "--threads", "1")
+    assert r.returncode == 0, r.stderr
+    assert f"resuming: {n_before} evaluation(s)" in r.stdout
+    rows = history(hist)
+    keys = [(x["start"], x["eval"]) for x in rows]
+    assert len(keys) == len(set(keys)) == 8
+    assert without_wall_time(rows) == without_wall_time(history(full / "history.csv"))
+    assert (out / "best.toml").read_text() == (full / "best.toml").read_text()
+
+
+def test_dask_local_cluster_gives_the_same_result(tmp_path):
+    pytest.importorskip("distributed")
+    sweep = sweep_file(tmp_path, maxeval=3)
+    assert run(sweep, "--out", tmp_path / "local").returncode == 0
+    r = run(sweep, "--out", tmp_path / "dask", "--dask", "local:2", timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert "dask local:2" in r.stdout
+    a, b = history(tmp_path / "local" / "history.csv"), history(tmp_path / "dask" / "history.csv")
+    assert without_wall_time(a) == without_wall_time(b)
+    assert (tmp_path / "local" / "best.toml").read_text() == (tmp_path / "dask" / "best.toml").read_text()
+
+
+def test_flight_job_is_pure_plain_data():
+    from tiltsitter.dask_eval import flight_job
+    sweep = _core.load_sweep_string(SWEEP.format(alg="LN_BOBYQA", maxeval=3, starts=1), "s.toml")
+    sc = sweep.scenarios[0]
+    a = flight_job("", sc, [("controller.pivot.k1", 4.0)], 3)
+    b = flight_job("", sc, [["controller.pivot.k1", 4.0]], 3)
+    c = flight_job("", sc, [("controller.pivot.k1", 6.0)], 3)
+    assert a == b and len(a) == len(_core.METRIC_NAMES)
+    assert a != c
+    assert a[_core.METRIC_NAMES.index("success")] == 1.0
+    # Invalid parameters: a failure at t = 0, not an exception (the optimiser gets a penalty).
+    bad = flight_job("", sc, [("controller.pivot.k1", -1.0)], 3)
+    assert bad[0] == 0.0 and bad[1] == 0.0
+
+
+@pytest.mark.parametrize("edit, words", [
+    (("controller.pivot.k1", "controller.pivot.nope"), ["params.k1.path", "controller.pivot.nope"]),
+    (("lower = 4.0", "lower = 30.0"), ["params.k2.lower", "30", "must be < upper"]),
+    (("LN_BOBYQA", "LN_NOPE"), ["sweep.algorithm", "LN_NOPE", "unknown"]),
+    (("tuning_seeds = [1, 2]", "tuning_seeds = []"), ["sweep.tuning_seeds", "non-empty"]),
+])
+def test_bad_sweep_files_fail_before_any_flight(tmp_path, edit, words):
+    text = SWEEP.format(alg="LN_BOBYQA", maxeval=3, starts=1).replace(*edit)
+    p = tmp_path / "bad.toml"
+    p.write_text(text)
+    out = tmp_path / "out"
+    r = run(p, "--out", out)
+    assert r.returncode == 1
+    assert str(p) in r.stderr
+    for w in words:
+        assert w in r.stderr
+    assert not out.exists()  # no partial output
+
+
+@pytest.mark.parametrize("flags, words", [
+    (["--threads", "0"], ["--threads", "'0'", "[1, 256]"]),
+    (["--threads", "two"], ["--threads", "'two'", "integer"]),
+    (["--dask", "local:0"], ["--dask", "local:0", "1 <= N"]),
+    (["--dask", "not an address"], ["--dask", "not an address"]),
+])
+def test_bad_flags_fail_cleanly(tmp_path, flags, words):
+    out = tmp_path / "out"
+    r = run(sweep_file(tmp_path), "--out", out, *flags)
+    assert r.returncode == 1
+    for w in words:
+        assert w in r.stderr
+    assert not out.exists()
+
+
+def test_resume_rejects_a_changed_sweep(tmp_path):
+    sweep = sweep_file(tmp_path, maxeval=2, alg="LN_SBPLX")
+    out = tmp_path / "out"
+    assert run(sweep, "--out", out).returncode == 0
+    sweep.write_text(sweep.read_text().replace("upper = 20.0", "upper = 25.0"))
+    r = run(sweep, "--out", out, "--resume")
+    assert r.returncode == 1 and "sweep changed" in r.stderr
