@@ -54,6 +54,31 @@ py::dict SummaryDict(const FlightSummary& S) {
                         py::arg("overshoot_deg") = S.takeoff_overshoot * kRadToDeg);
   d["landing"] = py::dict(py::arg("at_rest") = S.landed_at_rest, py::arg("final_speed") = S.final_speed,
                           py::arg("final_pitch_deg") = S.final_pitch * kRadToDeg);
+  py::list trs;
+  for (const auto& t : S.transitions) {
+    py::dict x;
+    x["direction"] = t.to_forward ? "hover_to_forward" : "forward_to_hover";
+    x["completed"] = t.completed;
+    x["t_start_s"] = t.t_start;
+    x["t_end_s"] = t.t_end;
+    x["plant_tilt_eff"] = t.plant_tilt_eff;
+    x["plant_elevon_eff"] = t.plant_elevon_eff;
+    x["model_tilt_eff"] = t.model_tilt_eff;
+    x["model_elevon_eff"] = t.model_elevon_eff;
+    x["tilt_share"] = t.tilt_share;
+    x["elevon_share"] = t.elevon_share;
+    x["saturation_tilt"] = t.saturation_tilt;
+    x["saturation_elevon"] = t.saturation_elevon;
+    x["airspeed_mean"] = t.airspeed_mean;
+    trs.append(x);
+  }
+  d["transitions"] = trs;  // pitch effectiveness in (rad/s^2)/rad, see TransitionStats
+  d["forward_flight"] = py::dict(py::arg("roll_error_mean_deg") = S.roll_error_mean * kRadToDeg,
+                                 py::arg("roll_error_max_deg") = S.roll_error_max * kRadToDeg,
+                                 py::arg("saturation_tilt") = S.forward_saturation_tilt,
+                                 py::arg("saturation_elevon") = S.forward_saturation_elevon,
+                                 py::arg("samples") = S.forward_samples);
+  d["upright_start"] = py::dict(py::arg("liftoff_time_s") = S.liftoff_time, py::arg("tipped_over") = S.tipped_over);
   d["wall_time_s"] = S.wall_time;
   d["physics_steps"] = S.physics_steps;
   d["real_time_factor"] = S.wall_time > 0 ? S.duration / S.wall_time : 0.0;

@@ -6,6 +6,7 @@
 
 #include "tiltsitter/control/effectiveness.h"
 #include "tiltsitter/math/rotation.h"
+#include "tiltsitter/model/identification.h"
 
 namespace tiltsitter {
 
@@ -24,6 +25,11 @@ Leg MakeLeg(Leg::Kind k, const char* name, double n, double e, double d, double 
 
 using K = Leg::Kind;
 
+// Upright ground start: tilted this far from upright while touching the ground = tipped over.
+constexpr double kTipOverAngle = 60.0 * kDegToRad;  // rad
+// Upright ground start: off the ground this long = lifted off.
+constexpr double kLiftoffClearTime = 0.2;  // s
+
 }  // namespace
 
 std::vector<std::pair<std::string, std::string>> ScenarioList() {
@@ -34,6 +40,12 @@ std::vector<std::pair<std::string, std::string>> ScenarioList() {
       {"hover", "hover hold at 10 m for 20 s"},
       {"climb_descent", "8 m climb and descent at 1 m/s (paper Fig. 12), north_4 wind"},
       {"sharp_turn", "'stop and go' turn with a 12.3 deg apex angle (paper Fig. 13)"},
+      {"pivot_gusts", "pivot take-off facing the paper_outdoor wind (leading edge to the west), then a short hover"},
+      {"e_takeoff", "E-tailsitter take-off: standing upright on the tail, belly into the paper_outdoor wind, "
+                    "spool-up, climb to 2 m, hover"},
+      {"e_takeoff_crosswind", "as e_takeoff with the heading of pivot_takeoff (paper_outdoor wind along the span)"},
+      {"transitions", "hover -> forward flight -> hover on one straight line at 15 m (calm by default)"},
+      {"roll_zigzag", "forward-flight zig-zag at 16 m/s: four bank reversals (roll authority, TRE vs TR)"},
   };
 }
 
@@ -87,6 +99,42 @@ Scenario MakeScenario(const std::string& name) {
         MakeLeg(K::kHover, "apex", L, 0, alt, 1.0),
         MakeLeg(K::kRoute, "back", L - L * std::cos(apex), L * std::sin(apex), alt),
         MakeLeg(K::kGoto, "end", L - L * std::cos(apex), L * std::sin(apex), alt),
+    };
+  } else if (name == "pivot_gusts") {
+    // Lying at yaw -90 deg the leading edge points west, into the paper_outdoor wind.
+    s.on_ground = true;
+    s.start_yaw = -0.5 * kPi;
+    s.max_time = 15;
+    s.plan.legs = {MakeLeg(K::kVertical, "climb", 0, 0, -2.0), MakeLeg(K::kHover, "hover", 0, 0, -2.0, 3.0)};
+  } else if (name == "e_takeoff" || name == "e_takeoff_crosswind") {
+    // Upright at yaw -90 deg the belly (x_B) faces west, into the paper_outdoor wind;
+    // at yaw 0 (as pivot_takeoff) that wind blows along the span.
+    s.upright_on_ground = true;
+    s.start_yaw = name == "e_takeoff" ? -0.5 * kPi : 0.0;
+    s.max_time = 15;
+    s.plan.legs = {MakeLeg(K::kVertical, "climb", 0, 0, -2.0), MakeLeg(K::kHover, "hover", 0, 0, -2.0, 3.0)};
+  } else if (name == "transitions") {
+    s.start_W = Eigen::Vector3d(0, 0, alt);
+    s.default_wind = "calm";
+    s.max_time = 90;
+    s.plan.legs = {
+        MakeLeg(K::kHover, "hover", 0, 0, alt, 3.0),
+        MakeLeg(K::kRoute, "forward", 250, 0, alt),
+        MakeLeg(K::kGoto, "stop", 250, 0, alt),
+        MakeLeg(K::kHover, "hover_end", 250, 0, alt, 3.0),
+    };
+  } else if (name == "roll_zigzag") {
+    s.start_W = Eigen::Vector3d(0, 0, alt);
+    s.default_wind = "calm";
+    s.max_time = 120;
+    s.plan.legs = {
+        MakeLeg(K::kRoute, "run_in", 150, 0, alt),
+        MakeLeg(K::kRoute, "Z1", 220, 60, alt),
+        MakeLeg(K::kRoute, "Z2", 290, -60, alt),
+        MakeLeg(K::kRoute, "Z3", 360, 60, alt),
+        MakeLeg(K::kRoute, "Z4", 430, -60, alt),
+        MakeLeg(K::kGoto, "stop", 430, -60, alt),
+        MakeLeg(K::kHover, "hover_end", 430, -60, alt, 2.0),
     };
   } else {
     std::string choices;
@@ -146,6 +194,11 @@ FlightResult RunFlight(const SimConfig& config, const Scenario& sc, std::uint64_
   InitialCondition ic;
   if (sc.on_ground) {
     ic = LyingOnGround(config.airframe, 0.0, sc.start_yaw);
+  } else if (sc.upright_on_ground) {
+    // Standing on the tail contacts (tail_from_cg below the CG along z_B), motors off.
+    ic = HoverAt(Eigen::Vector3d(0, 0, -(config.airframe.wing.tail_from_cg + config.airframe.wing.collision_margin)),
+                 sc.start_yaw);
+    ic.actuators = {0, 0, 0, 0, 0, 0};
   } else {
     ic = HoverAt(sc.start_W, sc.start_yaw);
     const double t = 0.5 * config.airframe.mass.mass * kGravity;
@@ -176,12 +229,57 @@ FlightResult RunFlight(const SimConfig& config, const Scenario& sc, std::uint64_
   double pivot_start = -1, handover_t = -1, overshoot = 0;
   std::string failure;
   double disarm_t = -1;
+  // Transition windows (see TransitionStats) and forward-flight roll tracking.
+  enum class Side { kUnknown, kHover, kForward };
+  Side side = Side::kUnknown, window_from = Side::kUnknown;
+  bool in_window = false;
+  TransitionStats tr;
+  std::int64_t tr_n = 0, tr_sat_t = 0, tr_sat_e = 0;
+  double tr_m_tilt = 0, tr_m_elev = 0, tr_v = 0;
+  double roll_err_sum = 0;
+  std::int64_t fwd_n = 0, fwd_sat_t = 0, fwd_sat_e = 0;
+  double no_contact_since = -1;
+  // Closes the open transition window into S.transitions (completed: it reached the other side;
+  // otherwise it went back or the flight ended inside it).
+  auto close_window = [&](bool completed) {
+    if (tr_n <= 0) return;
+    tr.to_forward = window_from == Side::kHover;
+    tr.completed = completed;
+    tr.t_end = sim.time();
+    const double n = static_cast<double>(tr_n);
+    tr.plant_tilt_eff /= n;
+    tr.plant_elevon_eff /= n;
+    tr.model_tilt_eff /= n;
+    tr.model_elevon_eff /= n;
+    const double m_sum = tr_m_tilt + tr_m_elev;
+    tr.tilt_share = m_sum > 0 ? tr_m_tilt / m_sum : 0.0;
+    tr.elevon_share = m_sum > 0 ? tr_m_elev / m_sum : 0.0;
+    tr.saturation_tilt = tr_sat_t / n;
+    tr.saturation_elevon = tr_sat_e / n;
+    tr.airspeed_mean = tr_v / n;
+    S.transitions.push_back(tr);
+  };
+  const double upright_hold = sc.upright_on_ground ? opt.arm_time + cp.pivot.spool_time : 0.0;
+  bool upright_started = false;
 
   for (std::int64_t k = 0; k < max_steps; ++k) {
     const Measurements& m = sim.measurements();
     if (k % ctrl_every == 0) {
-      cmd = fm.Update(m);
-      const Phase ph = fm.phase();
+      // Upright ground start: motors off for arm_time, then thrust ramped to hover over the
+      // pivot's spool time with the surfaces neutral (the TRE's timeline), then the flight starts.
+      const bool holding = sc.upright_on_ground && sim.time() < upright_hold;
+      if (holding) {
+        const double frac = std::clamp((sim.time() - opt.arm_time) / std::max(cp.pivot.spool_time, 1e-9), 0.0, 1.0);
+        const double t_each = 0.5 * frac * config.airframe.mass.mass * kGravity;
+        cmd = {0, 0, t_each, t_each, 0, 0};
+      } else {
+        if (sc.upright_on_ground && !upright_started) {
+          fm.Reset(m, cmd, false, sim.state().p_W, sim.state().v_W, 0.0);
+          upright_started = true;
+        }
+        cmd = fm.Update(m);
+      }
+      const Phase ph = holding ? Phase::kSpool : fm.phase();
       if (ph == Phase::kPivotTakeoff && pivot_start < 0) pivot_start = sim.time();
       if (ph == Phase::kFlight) {
         if (handover_t < 0 && pivot_start >= 0) handover_t = sim.time();
@@ -209,6 +307,54 @@ FlightResult RunFlight(const SimConfig& config, const Scenario& sc, std::uint64_
           (up ? climb3_sum : descent3_sum) += e3;
           (up ? climb_n : descent_n) += 1;
         }
+        const double pitch_true = EulerZXYFromQuat(sim.state().q_WB).pitch;
+        if (pitch_true < kTransitionForwardPitch) {
+          const double er = std::abs(EulerZXYFromQuat(sim.state().q_WB).roll -
+                                     EulerZXYFromQuat(fm.attitude_setpoint().q_WB).roll);
+          roll_err_sum += er;
+          S.roll_error_max = std::max(S.roll_error_max, er);
+          ++fwd_n;
+          fwd_sat_t += sat[kTiltL] || sat[kTiltR];
+          fwd_sat_e += sat[kElevonL] || sat[kElevonR];
+        }
+        {
+          const Side now = pitch_true > kTransitionHoverPitch    ? Side::kHover
+                           : pitch_true < kTransitionForwardPitch ? Side::kForward
+                                                                  : Side::kUnknown;
+          if (now != Side::kUnknown) {
+            if (in_window) close_window(now != window_from);  // back to where it came from: an aborted attempt
+            in_window = false;
+            side = now;
+          } else {
+            if (!in_window && side != Side::kUnknown) {
+              in_window = true;
+              window_from = side;
+              tr = TransitionStats{};
+              tr.t_start = sim.time();
+              tr_n = tr_sat_t = tr_sat_e = 0;
+              tr_m_tilt = tr_m_elev = tr_v = 0;
+            }
+            if (in_window) {
+              TrimPoint here;
+              here.body = sim.state();
+              here.body.v_W -= sim.wind_W();  // the force model sees only the air-relative velocity
+              here.actuators = sim.actuator_state();
+              const Eigen::Matrix<double, 4, 6> Gp = Effectiveness(sim.aero(), here);
+              const auto& Gm = fm.attitude().G();
+              const auto& u = here.actuators;
+              tr.plant_tilt_eff += std::abs(Gp(1, kTiltL) + Gp(1, kTiltR));
+              tr.plant_elevon_eff += std::abs(Gp(1, kElevonL) + Gp(1, kElevonR));
+              tr.model_tilt_eff += std::abs(Gm(1, kTiltL) + Gm(1, kTiltR));
+              tr.model_elevon_eff += std::abs(Gm(1, kElevonL) + Gm(1, kElevonR));
+              tr_m_tilt += std::abs(Gp(1, kTiltL) * u[kTiltL] + Gp(1, kTiltR) * u[kTiltR]);
+              tr_m_elev += std::abs(Gp(1, kElevonL) * u[kElevonL] + Gp(1, kElevonR) * u[kElevonR]);
+              tr_sat_t += sat[kTiltL] || sat[kTiltR];
+              tr_sat_e += sat[kElevonL] || sat[kElevonR];
+              tr_v += sim.v_air_B().norm();
+              ++tr_n;
+            }
+          }
+        }
         if (leg && leg->kind == Leg::Kind::kRoute) {
           const int li = fm.navigator().leg_index();
           const double since = sim.time() - fm.navigator().leg_start_times()[li];
@@ -219,6 +365,22 @@ FlightResult RunFlight(const SimConfig& config, const Scenario& sc, std::uint64_
       }
       if (pivot_start >= 0 && (handover_t < 0 || sim.time() < handover_t + 0.5))
         overshoot = std::max(overshoot, EulerZXYFromQuat(sim.state().q_WB).pitch - cp.pivot.theta_ref_takeoff);
+      if (ph != Phase::kFlight) in_window = false;  // a transition is judged in flight only
+      if (sc.upright_on_ground) {
+        const Eigen::Matrix3d R = sim.state().q_WB.toRotationMatrix();
+        const double tilt_from_upright = std::acos(std::clamp(R(2, 2), -1.0, 1.0));
+        if (sim.contacts().any) {
+          no_contact_since = -1;
+          if (S.liftoff_time < 0 && tilt_from_upright > kTipOverAngle) {
+            S.tipped_over = true;
+            failure = "tipped over on the ground";
+          }
+        } else {
+          if (no_contact_since < 0) no_contact_since = sim.time();
+          if (S.liftoff_time < 0 && sim.time() - no_contact_since >= kLiftoffClearTime)
+            S.liftoff_time = no_contact_since;
+        }
+      }
       if (ph == Phase::kFlight && sim.contacts().any && !(fm.navigator().leg() &&
                                                            fm.navigator().leg()->kind == Leg::Kind::kLand)) {
         if (sim.time() - (handover_t < 0 ? 0 : handover_t) > 3.0) failure = "crash: ground contact in flight";
@@ -275,6 +437,7 @@ FlightResult RunFlight(const SimConfig& config, const Scenario& sc, std::uint64_
     }
   }
 
+  if (in_window) close_window(false);  // the flight ended inside a transition
   S.duration = sim.time();
   S.physics_steps = sim.steps();
   S.events = fm.events();
@@ -312,6 +475,12 @@ FlightResult RunFlight(const SimConfig& config, const Scenario& sc, std::uint64_
     S.saturation_any = static_cast<double>(sat_any) / flight_steps;
     S.saturation_tilt = static_cast<double>(sat_tilt) / flight_steps;
     S.saturation_elevon = static_cast<double>(sat_elev) / flight_steps;
+  }
+  S.forward_samples = static_cast<int>(fwd_n);
+  if (fwd_n > 0) {
+    S.roll_error_mean = roll_err_sum / fwd_n;
+    S.forward_saturation_tilt = static_cast<double>(fwd_sat_t) / fwd_n;
+    S.forward_saturation_elevon = static_cast<double>(fwd_sat_e) / fwd_n;
   }
   if (err_n > 0) {
     S.pos_error_mean = err_sum / err_n;

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "tiltsitter/control/flight_manager.h"
+#include "tiltsitter/math/rotation.h"
 #include "tiltsitter/sim/simulator.h"
 
 namespace tiltsitter {
@@ -23,6 +24,11 @@ struct Scenario {
   std::string default_wind = "paper_outdoor";
   double max_time = 200.0;          // s, flight ends (failure) if not completed
   bool expect_landing = false;      // success requires a pivot landing at rest
+  // Start standing upright on the tail contacts, motors off (pitch 0, the E-tailsitter's
+  // take-off): FlightOptions::arm_time still, then the thrust ramps to hover over the
+  // pivot's spool_time with the surfaces neutral, then the flight starts; tipping over
+  // (more than 60 deg from upright while touching the ground) is a failure.
+  bool upright_on_ground = false;
 };
 
 // Names of the built-in scenarios, in display order, and their descriptions.
@@ -37,6 +43,31 @@ struct FlightLog {
   int column(const std::string& name) const;  // -1 if absent
   size_t rows() const { return columns.empty() ? 0 : columns[0].size(); }
 };
+
+// One transition: in flight, the true pitch crossing the band
+// (kTransitionForwardPitch, kTransitionHoverPitch) from one side to the other.
+// A window that goes back to the side it came from, or is open when the flight
+// ends, is kept as an attempt (completed = false, direction = the attempted one).
+// "Pitch effectiveness" of a pair = |dq_dot/du_L + dq_dot/du_R|, the pitch
+// acceleration per rad of a symmetric deflection of both tilts (or both
+// elevons), in (rad/s^2)/rad, averaged over the window's control steps.
+struct TransitionStats {
+  bool to_forward = true;                 // hover -> forward flight (false: forward -> hover)
+  bool completed = true;                  // false: went back, or the flight ended inside the window
+  double t_start = 0, t_end = 0;          // s
+  // Of the plant: central differences of the force model at the instantaneous
+  // air-relative state and actuator state, plant inertia.
+  double plant_tilt_eff = 0, plant_elevon_eff = 0;
+  // Of the controller's own model (the G the WLS allocator used).
+  double model_tilt_eff = 0, model_elevon_eff = 0;
+  // Share of the pitch acceleration carried by each pair, sum_t |G_qL u_L + G_qR u_R|
+  // (plant G, actuator state) over the sum of both pairs; tilt + elevon = 1.
+  double tilt_share = 0, elevon_share = 0;
+  double saturation_tilt = 0, saturation_elevon = 0;  // fraction of the window's control steps
+  double airspeed_mean = 0;               // m/s, true airspeed
+};
+constexpr double kTransitionHoverPitch = -20.0 * kDegToRad;    // rad
+constexpr double kTransitionForwardPitch = -70.0 * kDegToRad;  // rad
 
 struct FlightSummary {
   bool success = false;
@@ -68,6 +99,17 @@ struct FlightSummary {
   bool landed_at_rest = false;
   double final_speed = 0;            // m/s
   double final_pitch = 0;            // rad
+  // Transitions, in order of occurrence.
+  std::vector<TransitionStats> transitions;
+  // Forward flight (in flight, true pitch below kTransitionForwardPitch): bank
+  // (ZXY roll) error |roll - roll_ref| (rad) and the fraction of those steps
+  // with a tilt / an elevon command on a limit.
+  double roll_error_mean = 0, roll_error_max = 0;
+  double forward_saturation_tilt = 0, forward_saturation_elevon = 0;
+  int forward_samples = 0;           // control steps in forward flight
+  // Upright ground start: first lift-off (s, -1: none) and tipping over on the ground.
+  double liftoff_time = -1;
+  bool tipped_over = false;
   // Performance.
   double wall_time = 0;              // s
   std::int64_t physics_steps = 0;

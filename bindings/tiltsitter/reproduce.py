@@ -1,0 +1,1023 @@
+"""`tiltsitter reproduce`: the paper's evaluation (Secs. II-B, V, VI) in one command.
+
+Every experiment declares the flights it needs (scenario x controller x wind x
+seed, all fixed), the flights run in C++ (optionally in a process pool, which
+cannot change the results: each flight is a pure function of its inputs), and
+the analysis turns them into rows of one table
+
+    experiment | metric | paper | ours | verdict
+
+with the verdict computed from the numbers: the qualitative claim of the paper
+(who wins, which saturates, which succeeds) and, where the paper gives a
+number, whether ours lies within a factor of two (FACTOR_BAND) of it. Every
+row whose verdict is not "agrees" carries a sentence saying what differs and
+why the model differs. See docs/reproduce.md for the definitions.
+"""
+import json
+import math
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+FACTOR_BAND = 2.0          # numbers "agree" within this factor of the paper's
+PHASE_FLIGHT = 3           # Phase::kFlight in the log's phase column
+PIVOT_PITCH_TOL_DEG = 5.4  # paper Sec. V-A: allowable pitch error at the end of the pivot
+PIVOT_RATE_TOL_DEG = 5.73  # paper Sec. V-A: pitch rate below this
+PAPER = {  # numbers quoted in the paper's text
+    "cruise_airspeed": 16.0,
+    "peak_gust": 10.28,
+    "climb_E": 0.291, "descent_E": 2.708, "climb_TRE": 0.256, "descent_TRE": 0.348,
+    "h2f_tilt_TRE": 126.6, "h2f_elevon_E": 27.1,
+    "f2h_elevon_TRE": 37.9, "f2h_tilt_TRE": 98.6, "f2h_elevon_E": 22.7,
+}
+
+AGREES, QUALITATIVE, DIFFERS, INFO = "agrees", "qualitative only", "differs", "info"
+
+
+# ------------------------------------------------------------------ flights
+@dataclass(frozen=True)
+class Flight:
+    """One closed-loop flight: a pure function of these fields."""
+    scenario: str
+    variant: str     # tre | e | tr
+    wind: str        # wind preset
+    seed: int
+
+    @property
+    def key(self):
+        return f"{self.scenario}/{self.variant}/{self.wind}/{self.seed}"
+
+
+def _fly(params, flight):
+    """Worker: builds its own configuration and flies (picklable inputs and outputs)."""
+    from . import load_config
+    from ._core import run_flight
+    cfg = load_config(params, flight.wind)
+    cfg.load_string(f'[controller]\nvariant = "{flight.variant}"\n', "reproduce")
+    res = run_flight(cfg, flight.scenario, flight.seed)
+    return {"summary": res["summary"], "log": {k: np.asarray(v) for k, v in res["log"].items()}}
+
+
+# ------------------------------------------------------------------ verdicts
+@dataclass
+class Row:
+    experiment: str
+    metric: str
+    paper: str
+    ours: str
+    verdict: str
+    note: str = ""
+    paper_value: float = None
+    ours_value: float = None
+
+
+def within_band(ours, paper, band=FACTOR_BAND):
+    """True when ours lies within a factor `band` of paper (same sign)."""
+    if paper == 0 or not math.isfinite(ours) or ours == 0 or (ours > 0) != (paper > 0):
+        return False
+    r = ours / paper
+    return 1.0 / band <= r <= band
+
+
+def number_row(exp, metric, paper, ours, unit, why="", fmt="{:.3f}"):
+    """A row for a number the paper quotes: the band decides between agrees and qualitative only."""
+    ok = within_band(ours, paper)
+    verdict = AGREES if ok else QUALITATIVE
+    note = ""
+    if verdict != AGREES:
+        ratio = ours / paper if paper else float("nan")
+        note = (f"ours is {ratio:.2f} x the paper's"
+                + ("" if ok else f", outside the factor-{FACTOR_BAND:g} band") + (f": {why}" if why else "."))
+    return Row(exp, metric, f"{fmt.format(paper)} {unit}".strip(), f"{fmt.format(ours)} {unit}".strip(),
+               verdict, note, paper, ours)
+
+
+def claim_row(exp, metric, paper_text, ours_text, holds, why="", ours_value=None):
+    """A row for a qualitative claim: agrees when `holds`."""
+    return Row(exp, metric, paper_text, ours_text, AGREES if holds else DIFFERS,
+               "" if holds else why, None, ours_value)
+
+
+# ------------------------------------------------------------------ helpers
+def _spans(mask, t):
+    out, start = [], None
+    for i, m in enumerate(mask):
+        if m and start is None:
+            start = i
+        if not m and start is not None:
+            out.append((t[start], t[i - 1]))
+            start = None
+    if start is not None:
+        out.append((t[start], t[-1]))
+    return out
+
+
+def _mpl():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def _mean(xs):
+    xs = [x for x in xs if x is not None and math.isfinite(x)]
+    return float(np.mean(xs)) if xs else float("nan")
+
+
+def _sat_elevon(log):
+    return (log["sat_elevon_L"] > 0) | (log["sat_elevon_R"] > 0)
+
+
+def _sat_tilt(log):
+    return (log["sat_tilt_L"] > 0) | (log["sat_tilt_R"] > 0)
+
+
+# ================================================================ experiments
+class Experiment:
+    name = ""
+    title = ""
+    paper_ref = ""
+
+    def __init__(self, quick):
+        self.quick = quick
+
+    def flights(self):
+        return []
+
+    def analyse(self, results, out, params):
+        """-> (rows, figures [(file, caption)], data dict)."""
+        raise NotImplementedError
+
+
+# ---------------------------------------------------------------- 1 windtunnel
+class WindTunnel(Experiment):
+    name = "windtunnel"
+    title = "Wind tunnel: pitch and roll moments vs elevon deflection and rotor tilt"
+    paper_ref = "Sec. II-B, Fig. 5"
+    description = ("Force model at 15 m/s, zero angle of attack, both motors at throttle 0/30/50/70 %, "
+                   "one actuator deflected by 0, +-18.9, +-37.8, +-63 deg (the paper's sweep).")
+
+    def analyse(self, results, out, params):
+        from . import load_config
+        from .cli import WT_THROTTLES, windtunnel_table
+        cfg = load_config(params)
+        rows_wt = windtunnel_table(cfg, 15.0)
+
+        def mag(act, thr, key, ang=None):
+            sel = [r for r in rows_wt if r["actuator"] == act and r["throttle"] == thr
+                   and (ang is None or abs(abs(r["deflection_deg"]) - ang) < 1e-6)]
+            return max(abs(r[key]) for r in sel)
+
+        rows = []
+        for thr in WT_THROTTLES:
+            pt, pe = mag("tilt", thr, "pitch_moment_Nm"), mag("elevon", thr, "pitch_moment_Nm")
+            ours = f"tilt {pt:.3f}, elevon {pe:.3f} N m"
+            if thr >= 0.5:
+                rows.append(claim_row(self.name, f"pitch, throttle {thr:.0%}: tilt more effective than elevon",
+                                      "tilt > elevon", ours, pt > pe,
+                                      "the model's tilt moment is below the elevon's at this throttle."))
+            else:
+                # "comparable" = within the factor band of the tilt's, or more.
+                rows.append(claim_row(
+                    self.name, f"pitch, throttle {thr:.0%}: elevon comparable to tilt or more",
+                    "elevon >= tilt / 2", ours, pe >= pt / FACTOR_BAND,
+                    f"the model's elevon pitch moment is {pe / pt if pt > 0 else float('inf'):.2f} x the tilt's: "
+                    "one flap efficiency "
+                    "serves slipstream and free stream, and the thin-airfoil flap pitch arm is about a third "
+                    "of what the paper's cruise schedule implies (docs/model.md)."))
+        for thr in WT_THROTTLES:
+            angles = (18.9, 37.8, 63.0)
+            wins = [mag("elevon", thr, "roll_moment_Nm", a) > mag("tilt", thr, "roll_moment_Nm", a) for a in angles]
+            lost = [f"{a:g}" for a, w in zip(angles, wins) if not w]
+            ours = (f"elevon > tilt at {sum(wins)}/3 deflections"
+                    + (f" (not at {', '.join(lost)} deg)" if lost else "")
+                    + f"; max tilt {mag('tilt', thr, 'roll_moment_Nm'):.3f}, "
+                      f"elevon {mag('elevon', thr, 'roll_moment_Nm'):.3f} N m")
+            rows.append(claim_row(
+                self.name, f"roll, throttle {thr:.0%}: elevon more effective than tilt",
+                "elevon > tilt at every deflection", ours, all(wins),
+                "at 63 deg tilt the model's slipstream leaves the wing, so the wing no longer cancels the "
+                "tilted thrust; the real wash, bent back over the wing by the 15 m/s stream, keeps "
+                "cancelling it (wake deflection is not modelled)."))
+        plt = _mpl()
+        fig, axes = plt.subplots(1, 2, figsize=(11, 5.2))
+        colors = {0.0: "tab:blue", 0.3: "tab:orange", 0.5: "tab:green", 0.7: "tab:red"}
+        for ax, key, label in ((axes[0], "pitch_moment_Nm", "pitch moment [N m]"),
+                               (axes[1], "roll_moment_Nm", "roll moment about the flow axis [N m]")):
+            for act, style in (("elevon", "-o"), ("tilt", "--s")):
+                for thr in WT_THROTTLES:
+                    sel = [r for r in rows_wt if r["actuator"] == act and r["throttle"] == thr]
+                    ax.plot([r["deflection_deg"] for r in sel], [r[key] for r in sel], style, color=colors[thr],
+                            ms=4, label=f"{act}, throttle {thr:.0%}")
+            ax.set_xlabel("deflection of one actuator [deg]")
+            ax.set_ylabel(label)
+            ax.set_title(label.split(" [")[0] + ", 15 m/s, AoA 0")
+            ax.grid(True, alpha=0.3)
+        h, lab = axes[0].get_legend_handles_labels()
+        fig.legend(h, lab, loc="lower center", ncol=4, fontsize=8, frameon=False)
+        fig.tight_layout(rect=(0, 0.12, 1, 1))
+        fig.savefig(out / "windtunnel.png", dpi=110)
+        plt.close(fig)
+        return rows, [("windtunnel.png", "Model wind tunnel at 15 m/s (paper Fig. 5): solid elevon, dashed tilt.")], \
+            {"sweep": rows_wt}
+
+
+# ---------------------------------------------------------------- 2 pivot
+class Pivot(Experiment):
+    name = "pivot"
+    title = "Pivot robustness in gusts, and the E-tailsitter on the same gusts"
+    paper_ref = "Sec. V-A, Fig. 9"
+    description = (
+        "Eight pivot take-offs (full run: 24), one per wind seed, in the paper_outdoor wind (mean 6.7 m/s "
+        "from the west, Dryden sigma_u 1.2 m/s, discrete gusts). Two headings: pivot_takeoff (the wind "
+        "along the span) and pivot_gusts (leading edge into the wind, the fan test's 'flies against the "
+        "wind'). Success: the true pitch reaches +-5.4 deg of upright with |q| < 5.73 deg/s and the hover "
+        "after the hand-over completes. The E-tailsitter flies the same seeds standing upright on its tail "
+        "(no landing gear: the tail edge is its only base), motors off for 0.5 s, spool-up over 0.5 s as the "
+        "TRE's, then elevons-only flight (e_takeoff: belly into the wind; e_takeoff_crosswind: the wind along "
+        "the span); tipped over = more than 60 deg from upright while touching the ground.")
+    SETS = (("pivot_takeoff", "tre"), ("pivot_gusts", "tre"), ("e_takeoff", "e"), ("e_takeoff_crosswind", "e"))
+
+    def seeds(self):
+        return list(range(1, 9 if self.quick else 25))
+
+    def flights(self):
+        return [Flight(sc, v, "paper_outdoor", s) for sc, v in self.SETS for s in self.seeds()]
+
+    @staticmethod
+    def upright_time(log):
+        """First time (s) the true pitch is within the tolerance of upright and |q| below the rate bound."""
+        ok = (np.abs(np.degrees(log["pitch"])) <= PIVOT_PITCH_TOL_DEG) & \
+             (np.abs(np.degrees(log["q"])) < PIVOT_RATE_TOL_DEG) & (log["phase"] >= 2)
+        idx = np.flatnonzero(ok)
+        return float(log["t"][idx[0]]) if idx.size else None
+
+    def _tre(self, rs):
+        per = []
+        for s, r in zip(self.seeds(), rs):
+            log = r["log"]
+            t_up = self.upright_time(log)
+            piv = np.flatnonzero(log["phase"] == 2)
+            start = float(log["t"][piv[0]]) if piv.size else None
+            wind = np.sqrt(log["wind_N"] ** 2 + log["wind_E"] ** 2 + log["wind_D"] ** 2)
+            after = log["phase"] >= 2
+            per.append({"seed": s, "success": bool(r["summary"]["success"] and t_up is not None),
+                        "failure": r["summary"]["failure"] or ("" if t_up is not None else
+                                                               "handed over on the estimated state, but no 100 Hz "
+                                                               "sample of the true state met both bounds"),
+                        "pivot_start_s": start,
+                        "time_to_upright_s": (t_up - start) if (t_up is not None and start is not None) else None,
+                        "pitched_up": bool(after.any() and np.degrees(log["pitch"][after]).max() > -20.0),
+                        "final_pitch_deg": float(np.degrees(log["pitch"][-1])),
+                        "overshoot_deg": r["summary"]["pivot"]["overshoot_deg"],
+                        "peak_wind_mps": float(wind.max())})
+        return per
+
+    def _e(self, rs):
+        return [{"seed": s, "success": bool(r["summary"]["success"]), "failure": r["summary"]["failure"],
+                 "tipped_over": bool(r["summary"]["upright_start"]["tipped_over"]),
+                 "liftoff_time_s": r["summary"]["upright_start"]["liftoff_time_s"]}
+                for s, r in zip(self.seeds(), rs)]
+
+    def analyse(self, results, out, params):
+        seeds = self.seeds()
+        rs = {sc: [results[Flight(sc, v, "paper_outdoor", s).key] for s in seeds] for sc, v in self.SETS}
+        side, head = self._tre(rs["pivot_takeoff"]), self._tre(rs["pivot_gusts"])
+        e_head, e_side = self._e(rs["e_takeoff"]), self._e(rs["e_takeoff_crosswind"])
+        n = len(seeds)
+        ok_side, ok_head = sum(p["success"] for p in side), sum(p["success"] for p in head)
+        up_head = sum(p["pitched_up"] for p in head)
+        tip_head, tip_side = sum(p["tipped_over"] for p in e_head), sum(p["tipped_over"] for p in e_side)
+        fail_side = sum(not p["success"] for p in e_side)
+        peak = float(np.median([p["peak_wind_mps"] for p in side]))
+        med_up = [p["time_to_upright_s"] for p in side if p["time_to_upright_s"] is not None]
+        lean = float(np.median([p["final_pitch_deg"] for p in head]))
+
+        def failed(per):
+            return ", ".join(f"seed {p['seed']} ({p['failure']})" for p in per if not p["success"])
+        rows = [
+            claim_row(self.name, "TRE pivot take-offs upright within +-5.4 deg, below 5.73 deg/s (wind along the span)",
+                      "8/8", f"{ok_side}/{n}", ok_side == n, f"failed: {failed(side)}.", ok_side / n),
+            claim_row(self.name, "TRE pivot take-offs upright within tolerance (leading edge into the wind)",
+                      "8/8 (heading not stated)", f"{ok_head}/{n}", ok_head == n,
+                      f"facing the 6.7 m/s wind the pivot pitches up but settles leaning at {lean:+.0f} deg "
+                      "(median final pitch) where the tilt moment balances the wind's on the upright wing; the "
+                      "pivot controller (the paper's PD on pitch) has no wind feed-forward or integral term, so it "
+                      "never meets the +-5.4 deg hand-over. The paper does not say how its eight take-offs faced "
+                      "the wind.", ok_head / n),
+            number_row(self.name, "peak wind during a take-off (median over take-offs)", PAPER["peak_gust"], peak,
+                       "m/s", "each take-off lasts a few seconds, the paper's 10.28 m/s is the peak of a whole "
+                       "test session, which the preset reaches over minutes (wind.h).", fmt="{:.2f}"),
+            Row(self.name, "TRE time from pivot start to upright (median, wind along the span)", "- (Fig. 9 only)",
+                f"{np.median(med_up) if med_up else float('nan'):.2f} s", INFO),
+            claim_row(self.name, "fan test: facing the wind, E tips over while TRE pitches up off the ground",
+                      "E tips over, TRE pitches up",
+                      f"E tipped over {tip_head}/{n}; TRE pitched up {up_head}/{n}",
+                      tip_head * 2 > n and up_head == n,
+                      "the E-tailsitter stayed upright or the TRE did not pitch up on some seeds.", tip_head / n),
+            claim_row(self.name, "E upright take-off with the wind along the span", "- (not tested in the paper)",
+                      f"{n - fail_side}/{n} flew, {tip_side} tipped over", True, "", (n - fail_side) / n),
+        ]
+        rows[-1].verdict = INFO
+        figs = [self._plot(rs, side, head, out)]
+        return rows, figs, {"tre_wind_along_span": side, "tre_into_wind": head, "e_into_wind": e_head,
+                            "e_wind_along_span": e_side}
+
+    def _plot(self, rs, side, head, out):
+        plt = _mpl()
+        fig, axes = plt.subplots(1, 3, figsize=(16, 4.8))
+        cmap = plt.get_cmap("viridis")
+        for per, res, ls, tag in ((side, rs["pivot_takeoff"], "-", "wind along span"),
+                                  (head, rs["pivot_gusts"], ":", "into the wind")):
+            for i, (r, p) in enumerate(zip(res, per)):
+                log = r["log"]
+                t0 = p["pivot_start_s"] or 0.0
+                sel = (log["t"] >= t0) & (log["t"] <= t0 + 4.0)
+                c = cmap(i / max(1, len(res) - 1))
+                axes[0].plot(log["t"][sel] - t0, np.degrees(log["pitch"][sel]), ls, color=c, lw=1,
+                             label=tag if i == 0 else None)
+                if ls == "-":
+                    axes[1].plot(log["t"][sel] - t0, np.degrees(log["q"][sel]), color=c, lw=1)
+        for ax, tol, lab in ((axes[0], PIVOT_PITCH_TOL_DEG, "pitch [deg]"),
+                             (axes[1], PIVOT_RATE_TOL_DEG, "pitch rate [deg/s]")):
+            ax.axhspan(-tol, tol, color="tab:green", alpha=0.2, lw=0, label=f"+-{tol:g} tolerance")
+            ax.set_xlabel("time since pivot start [s]")
+            ax.set_ylabel(lab)
+            ax.grid(True, alpha=0.3)
+        axes[0].set_title(f"TRE pivot take-offs in gusts ({len(side)} seeds per heading)")
+        axes[1].set_title("TRE pitch rate (wind along the span)")
+        axes[1].set_ylim(-60, 200)
+        axes[0].legend(fontsize=8, loc="lower right")
+        axes[1].legend(fontsize=8, loc="upper right")
+        for res, ls, tag in ((rs["e_takeoff"], "-", "belly into the wind"),
+                             (rs["e_takeoff_crosswind"], ":", "wind along the span")):
+            for i, r in enumerate(res):
+                log = r["log"]
+                sel = log["t"] <= 4.0
+                ang = np.degrees(np.arccos(np.clip(np.cos(log["roll"]) * np.cos(log["pitch"]), -1, 1)))
+                axes[2].plot(log["t"][sel], ang[sel], ls, color=cmap(i / max(1, len(res) - 1)), lw=1,
+                             label=tag if i == 0 else None)
+        axes[2].axhline(60, color="tab:red", ls="--", lw=1, label="tip-over threshold 60 deg")
+        axes[2].axvspan(0.5, 1.0, color="0.85", lw=0, label="spool-up")
+        axes[2].set_xlabel("time [s]")
+        axes[2].set_ylabel("tilt from upright [deg]")
+        axes[2].set_title("E-tailsitter upright take-off, same seeds")
+        axes[2].grid(True, alpha=0.3)
+        axes[2].legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(out / "pivot.png", dpi=110)
+        plt.close(fig)
+        return ("pivot.png", "Left/middle: TRE pitch and pitch rate from the pivot start, tolerance band shaded "
+                             "(paper Fig. 9); solid: wind along the span, dotted: leading edge into the wind. "
+                             "Right: E-tailsitter tilt from upright on the same seeds.")
+
+
+# ---------------------------------------------------------------- 3 mission
+class Mission(Experiment):
+    name = "mission"
+    title = "Full-envelope autonomous flight"
+    paper_ref = "Sec. V-B, Figs. 10-11"
+    description = ("Scenario mission in the paper_outdoor wind: pivot take-off, climb to 15 m, transition, "
+                   "four waypoints at 16 m/s, back-transition, descent, pivot landing (TRE).")
+
+    def seeds(self):
+        return [1] if self.quick else [1, 2, 3]
+
+    def flights(self):
+        return [Flight("mission", "tre", "paper_outdoor", s) for s in self.seeds()]
+
+    def analyse(self, results, out, params):
+        from . import plots
+        rs = [results[Flight("mission", "tre", "paper_outdoor", s).key] for s in self.seeds()]
+        n = len(rs)
+        n_ok = sum(r["summary"]["success"] for r in rs)
+        cruise = _mean([r["summary"]["cruise_airspeed"]["mean"] for r in rs if r["summary"]["cruise_airspeed"]["samples"]])
+        sat = [r["summary"]["saturation_fraction"]["any"] for r in rs]
+        episodes, longest, where = 0, 0.0, []
+        for s, r in zip(self.seeds(), rs):
+            log = r["log"]
+            m = np.zeros_like(log["t"], dtype=bool)
+            for a in ("tilt_L", "tilt_R", "thrust_L", "thrust_R", "elevon_L", "elevon_R"):
+                m |= log["sat_" + a] > 0
+            sp = _spans(m, log["t"])
+            episodes += len(sp)
+            longest = max([longest] + [b - a + 0.01 for a, b in sp])
+            for a, b in sp[:2]:
+                i = int(np.searchsorted(log["t"], a))
+                which = [n for n in ("tilt", "elevon", "thrust") if
+                         ((log["t"] >= a) & (log["t"] <= b) & ((log[f"sat_{n}_L"] > 0) | (log[f"sat_{n}_R"] > 0))).any()]
+                where.append(f"seed {s} t = {a:.1f}-{b:.1f} s: {'/'.join(which)} at pitch "
+                             f"{np.degrees(log['pitch'][i]):.0f} deg, {log['airspeed'][i]:.1f} m/s, "
+                             f"wind {np.hypot(log['wind_N'][i], log['wind_E'][i]):.1f} m/s")
+        fails = [f"seed {s}: {r['summary']['failure']}" for s, r in zip(self.seeds(), rs) if not r["summary"]["success"]]
+        rows = [
+            claim_row(self.name, "mission completed (4 waypoints, pivot landing at rest)", "yes",
+                      f"{n_ok}/{n} seeds", n_ok == n, "; ".join(fails) + ".", n_ok / n),
+            number_row(self.name, "cruise airspeed (straight legs)", PAPER["cruise_airspeed"], cruise, "m/s",
+                       fmt="{:.1f}"),
+            claim_row(self.name, "actuator saturation in flight", "none",
+                      f"{100 * _mean(sat):.2f} % of control steps ({episodes} episodes, longest {longest:.2f} s)",
+                      max(sat) == 0.0,
+                      "short saturations, the paper's flight had none (first two per seed: " + "; ".join(where)
+                      + "). A likely cause (not isolated): the controller's "
+                      "elevon model is the paper's schedule while the plant's elevons differ from it (docs/model.md), "
+                      "so the allocation is not matched to the plant as on the real aircraft.",
+                      _mean(sat)),
+        ]
+        r0 = rs[0]
+        plots.track(r0["log"], out / "mission_track.png")
+        plots.attitude(r0["log"], out / "mission_attitude.png")
+        plots.actuators(r0["log"], out / "mission_actuators.png")
+        figs = [("mission_track.png", "3D and top view coloured by airspeed (paper Fig. 10), seed 1."),
+                ("mission_attitude.png", "Attitude vs reference with take-off / flight / landing shaded and "
+                                         "transitions in orange (paper Fig. 11a)."),
+                ("mission_actuators.png", "Actuator states, phases shaded, saturation in red (paper Fig. 11b).")]
+        data = {"seeds": [{"seed": s, **{k: r["summary"][k] for k in ("success", "failure", "duration_s",
+                                                                       "cruise_airspeed", "saturation_fraction",
+                                                                       "waypoints", "landing")}}
+                          for s, r in zip(self.seeds(), rs)],
+                "saturation_episodes": episodes, "longest_saturation_s": longest}
+        return rows, figs, data
+
+
+# ---------------------------------------------------------------- 4 climb / descent
+class ClimbDescent(Experiment):
+    name = "climb_descent"
+    title = "Climb and descent, TRE vs E"
+    paper_ref = "Sec. VI, Fig. 12"
+    description = ("Scenario climb_descent: 8 m climb and descent at 1 m/s in the north_4 wind (4 m/s from the "
+                   "north, light turbulence). Error = mean horizontal distance from the vertical path while the "
+                   "climb / descent leg is active (the paper's 'distance MAE'), averaged over seeds; a flight that "
+                   "crashes contributes its descent until the crash.")
+
+    def seeds(self):
+        return [1, 2] if self.quick else [1, 2, 3, 4, 5]
+
+    def flights(self):
+        return [Flight("climb_descent", v, "north_4", s) for v in ("tre", "e") for s in self.seeds()]
+
+    def analyse(self, results, out, params):
+        rs = {v: [results[Flight("climb_descent", v, "north_4", s).key] for s in self.seeds()] for v in ("tre", "e")}
+        err = {v: {k: _mean([r["summary"]["position_error_m"][f"{k}_mean"] for r in rs[v]
+                             if r["summary"]["position_error_m"][f"{k}_mean"] > 0]) for k in ("climb", "descent")}
+               for v in rs}
+        # Elevon saturation during the descent leg (leg 3 of climb_descent), in flight.
+        desc_sat = {}
+        for v in rs:
+            fr = []
+            for r in rs[v]:
+                log = r["log"]
+                m = (log["leg"] == 3) & (log["phase"] == PHASE_FLIGHT)
+                fr.append(float(_sat_elevon(log)[m].mean()) if m.any() else 0.0)
+            desc_sat[v] = _mean(fr)
+        done = {v: sum(r["summary"]["success"] for r in rs[v]) for v in rs}
+        n = len(self.seeds())
+        reversed_why = ("in reversed flow the model's elevons keep only reversed_flap_factor of their effect and "
+                        "the E-tailsitter's descent ends on the ground, so its error covers the whole divergence "
+                        "rather than a recovered path.")
+        better = ("the simulated aircraft tracks the vertical path better than the flight test: our error is "
+                  "measured on the true position while the paper's includes its GPS error, and the north_4 "
+                  "turbulence (sigma_u 0.4 m/s) is an estimate, not a measured value.")
+        rows = [
+            number_row(self.name, "TRE mean position error, climb", PAPER["climb_TRE"], err["tre"]["climb"], "m",
+                       better),
+            number_row(self.name, "TRE mean position error, descent", PAPER["descent_TRE"], err["tre"]["descent"], "m",
+                       better),
+            number_row(self.name, "E mean position error, climb", PAPER["climb_E"], err["e"]["climb"], "m", better),
+            number_row(self.name, "E mean position error, descent", PAPER["descent_E"], err["e"]["descent"], "m",
+                       reversed_why),
+            claim_row(self.name, "descent: TRE tracks better than E",
+                      f"E / TRE = {PAPER['descent_E'] / PAPER['descent_TRE']:.1f}",
+                      f"E / TRE = {err['e']['descent'] / err['tre']['descent']:.1f}",
+                      err["tre"]["descent"] < err["e"]["descent"], "the E-tailsitter tracks the descent better."),
+            claim_row(self.name, "elevon saturation in descent: E saturates, TRE does not",
+                      "E yes, TRE none",
+                      f"E {100 * desc_sat['e']:.1f} %, TRE {100 * desc_sat['tre']:.1f} % of descent steps",
+                      desc_sat["e"] > 0 and desc_sat["tre"] == 0.0,
+                      "the TRE also saturates an elevon in descent." if desc_sat["tre"] > 0
+                      else "the E-tailsitter does not saturate its elevons in descent."),
+            claim_row(self.name, "E completes the climb and descent", "yes (2.7 m off the path)",
+                      f"{done['e']}/{n} seeds", done["e"] == n,
+                      "the model's E-tailsitter loses the descent to elevon saturation and hits the ground "
+                      "instead of drifting 2.7 m: the model's hover elevon effectiveness is half the flight-test "
+                      "value (6.5 vs 13.1 (rad/s^2)/rad per elevon, docs/model.md), so it has less margin than "
+                      "the real aircraft.", done["e"] / n),
+            claim_row(self.name, "TRE completes the climb and descent", "yes", f"{done['tre']}/{n} seeds",
+                      done["tre"] == n, "the TRE failed on some seeds.", done["tre"] / n),
+        ]
+        figs = [self._plot(rs, out)]
+        data = {"error_m": err, "descent_elevon_saturation": desc_sat, "completed": done, "seeds": self.seeds()}
+        return rows, figs, data
+
+    def _plot(self, rs, out):
+        plt = _mpl()
+        fig, axes = plt.subplots(3, 2, figsize=(13, 8.5), sharex="col")
+        for col, (v, title) in enumerate((("e", "E-tailsitter"), ("tre", "TRE-tailsitter"))):
+            log = rs[v][0]["log"]
+            t = log["t"]
+            dev = np.hypot(log["p_N"], log["p_E"])
+            sat = _sat_elevon(log) & (log["phase"] == PHASE_FLIGHT)
+            legs = {1: ("#e3f2fd", "climb"), 3: ("#fff3e0", "descent")}
+            for ax in axes[:, col]:
+                for code, (c, _) in legs.items():
+                    for a, b in _spans(log["leg"] == code, t):
+                        ax.axvspan(a, b, color=c, lw=0)
+                for a, b in _spans(sat, t):
+                    ax.axvspan(a, b, color="red", alpha=0.3, lw=0)
+                ax.grid(True, alpha=0.3)
+            axes[0, col].plot(t, -log["p_D"], label="height")
+            axes[0, col].plot(t, -log["ref_D"], "--", label="reference")
+            axes[0, col].set_ylabel("height [m]")
+            axes[0, col].set_title(f"{title} (seed {self.seeds()[0]}"
+                                   + ("" if rs[v][0]["summary"]["success"] else
+                                      f", {rs[v][0]['summary']['failure']}") + ")")
+            axes[0, col].legend(fontsize=8, loc="upper left")
+            axes[1, col].plot(t, dev, color="tab:purple")
+            axes[1, col].set_ylabel("horizontal distance\nfrom the path [m]")
+            axes[2, col].plot(t, np.degrees(log["act_elevon_L"]), label="elevon L")
+            axes[2, col].plot(t, np.degrees(log["act_elevon_R"]), label="elevon R")
+            axes[2, col].plot(t, np.degrees(log["act_tilt_L"]), lw=0.8, label="tilt L")
+            axes[2, col].plot(t, np.degrees(log["act_tilt_R"]), lw=0.8, label="tilt R")
+            for lim in (-63, 63):
+                axes[2, col].axhline(lim, color="k", ls=":", lw=0.8)
+            axes[2, col].set_ylim(-70, 70)
+            axes[2, col].set_ylabel("elevon / tilt [deg]\n(limits +-63 dotted)")
+            axes[2, col].set_xlabel("time [s]  (blue climb, orange descent, red elevon saturation)")
+            axes[2, col].legend(fontsize=8, loc="lower left", ncol=4)
+        fig.tight_layout()
+        fig.savefig(out / "climb_descent.png", dpi=110)
+        plt.close(fig)
+        return ("climb_descent.png", "Climb and descent in a 4 m/s north wind (paper Fig. 12): height, distance "
+                                     "from the vertical path, elevons; elevon saturation shaded red.")
+
+
+# ---------------------------------------------------------------- 5 sharp turn
+class SharpTurn(Experiment):
+    name = "sharp_turn"
+    title = "Sharp 'stop and go' turn, TRE vs E"
+    paper_ref = "Sec. VI, Fig. 13"
+    description = ("Scenario sharp_turn in the paper_outdoor wind (6.7 m/s from the west): 120 m out at "
+                   "cruise, stop, hover 1 s, back along a line 12.3 deg off the outbound one.")
+
+    def seeds(self):
+        return [1] if self.quick else [1, 2, 3]
+
+    def flights(self):
+        return [Flight("sharp_turn", v, "paper_outdoor", s) for v in ("tre", "e") for s in self.seeds()]
+
+    def analyse(self, results, out, params):
+        rs = {v: [results[Flight("sharp_turn", v, "paper_outdoor", s).key] for s in self.seeds()] for v in ("tre", "e")}
+        n = len(self.seeds())
+        ok = {v: sum(r["summary"]["success"] for r in rs[v]) for v in rs}
+        sat = {v: _mean([r["summary"]["saturation_fraction"]["elevon"] for r in rs[v]]) for v in rs}
+        rows = [
+            claim_row(self.name, "TRE completes the turn", "yes", f"{ok['tre']}/{n} seeds", ok["tre"] == n,
+                      "the TRE failed on some seeds.", ok["tre"] / n),
+            claim_row(self.name, "E fails (elevon saturation)", "fails",
+                      f"{n - ok['e']}/{n} seeds failed", ok["e"] == 0,
+                      "the E-tailsitter completed the turn on some seeds.", (n - ok["e"]) / n),
+            claim_row(self.name, "elevon saturation: E more than TRE", "E saturates",
+                      f"E {100 * sat['e']:.1f} %, TRE {100 * sat['tre']:.1f} % of flight steps",
+                      sat["e"] > sat["tre"], "the TRE saturates its elevons more than the E.", sat["e"]),
+        ]
+        plt = _mpl()
+        fig, axes = plt.subplots(1, 2, figsize=(13, 4.8))
+        for v, c in (("tre", "tab:blue"), ("e", "tab:red")):
+            log = rs[v][0]["log"]
+            fl = log["phase"] == PHASE_FLIGHT
+            s = rs[v][0]["summary"]
+            lab = f"{v.upper()} ({'completed' if s['success'] else s['failure']})"
+            axes[0].plot(log["p_E"][fl], log["p_N"][fl], color=c, lw=1.2, label=lab)
+            axes[1].plot(log["t"], np.degrees(log["pitch"]), color=c, lw=1, label=f"{v.upper()} pitch")
+            sm = _sat_elevon(log) & fl
+            axes[1].plot(log["t"][sm], np.degrees(log["pitch"][sm]), "x", color=c, ms=3,
+                         label=f"{v.upper()} elevon saturated")
+        ref = rs["tre"][0]["log"]
+        axes[0].plot(ref["ref_E"], ref["ref_N"], "k--", lw=0.7, label="reference")
+        axes[0].set_xlabel("east [m]")
+        axes[0].set_ylabel("north [m]")
+        axes[0].set_title("top view, 6.7 m/s west wind")
+        axes[0].legend(fontsize=8)
+        axes[0].grid(True, alpha=0.3)
+        axes[1].set_xlabel("time [s]")
+        axes[1].set_ylabel("pitch [deg]")
+        axes[1].set_title("pitch (0 hover, -90 forward), elevon saturation marked")
+        axes[1].legend(fontsize=8)
+        axes[1].grid(True, alpha=0.3)
+        fig.tight_layout()
+        fig.savefig(out / "sharp_turn.png", dpi=110)
+        plt.close(fig)
+        return rows, [("sharp_turn.png", "Stop-and-go turn with a 12.3 deg apex (paper Fig. 13), seed 1.")], \
+            {"completed": ok, "elevon_saturation": sat, "seeds": self.seeds()}
+
+
+# ---------------------------------------------------------------- 6 transition effectiveness
+class Transition(Experiment):
+    name = "transition"
+    title = "Pitch control effectiveness during the transitions"
+    paper_ref = "Sec. VI (text)"
+    description = (
+        "Scenario transitions (hover -> 250 m straight line at cruise -> stop -> hover) in calm air, TRE and E. "
+        "A transition is the in-flight window in which the true pitch crosses from above -20 deg to below "
+        "-70 deg (hover -> forward) or back. The pitch effectiveness of a pair is |dq_dot/du_L + dq_dot/du_R|, "
+        "the pitch acceleration per rad of a symmetric deflection of both tilts (or both elevons), "
+        "(rad/s^2)/rad, averaged over the window's 500 Hz control steps. 'plant' is identified by central "
+        "differences of the force model at the instantaneous air-relative state and actuator state with the "
+        "plant inertia; 'model' is the controller's own G (what the WLS allocator used). The share of a pair "
+        "is sum_t |G_qL u_L + G_qR u_R| over the window divided by the same sum over both pairs (plant G, "
+        "actuator state): the part of the pitch acceleration each pair carries. Calm air because the "
+        "E-tailsitter cannot hold the hover in the paper_outdoor gusts in this model.")
+
+    def seeds(self):
+        return [1] if self.quick else [1, 2, 3]
+
+    def flights(self):
+        return [Flight("transitions", v, "calm", s) for v in ("tre", "e") for s in self.seeds()]
+
+    @staticmethod
+    def collect(rs, direction, key):
+        """Mean over the completed windows of `direction`; over the attempts when none completed.
+        -> (mean, number of windows used, True when they are attempts only)."""
+        ws = [t for r in rs for t in r["summary"]["transitions"] if t["direction"] == direction]
+        done = [t for t in ws if t["completed"]]
+        firsts = []  # attempts: only the first of each flight (later ones are the tumble of a crash)
+        for r in rs:
+            a = [t for t in r["summary"]["transitions"] if t["direction"] == direction]
+            firsts += a[:1]
+        use = done or firsts
+        return _mean([t[key] for t in use]), len(use), bool(use) and not done
+
+    def analyse(self, results, out, params):
+        rs = {v: [results[Flight("transitions", v, "calm", s).key] for s in self.seeds()] for v in ("tre", "e")}
+        H, F = "hover_to_forward", "forward_to_hover"
+        val = {}
+        for v in rs:
+            for d in (H, F):
+                for k in ("plant_tilt_eff", "plant_elevon_eff", "model_tilt_eff", "model_elevon_eff",
+                          "tilt_share", "elevon_share", "airspeed_mean"):
+                    val[(v, d, k)] = self.collect(rs[v], d, k)
+        cnt = {(v, d): val[(v, d, "plant_tilt_eff")][1] for v in rs for d in (H, F)}
+        cut = {(v, d): val[(v, d, "plant_tilt_eff")][2] for v in rs for d in (H, F)}
+        g = {k: x[0] for k, x in val.items()}
+        unit = "(rad/s^2)/rad"
+        # Thrust (both rotors, over the weight) and airspeed in the windows used: the tilt's pitch
+        # effectiveness is about l T / Iyy, the elevon's grows with the airspeed over the wing.
+        from . import load_config
+        cfgp = {f["path"]: f["value"] for f in load_config(params).fields()}
+        weight = cfgp["mass.mass"] * 9.81
+        thrust = {}
+        for v in rs:
+            for d in (H, F):
+                ratios = []
+                for r in rs[v]:
+                    ws = [t for t in r["summary"]["transitions"] if t["direction"] == d]
+                    ws = [t for t in ws if t["completed"]] or ws
+                    log = r["log"]
+                    for w in ws:
+                        m = (log["t"] >= w["t_start_s"]) & (log["t"] <= w["t_end_s"])
+                        if m.any():
+                            ratios.append(float(np.mean(log["act_thrust_L"][m] + log["act_thrust_R"][m]) / weight))
+                thrust[(v, d)] = _mean(ratios)
+
+        def tilt_why(v, d, src):
+            iyy = cfgp["mass.iyy"] if src == "plant" else cfgp["controller.model.iyy"]
+            return (f"the tilt's pitch effectiveness scales as l T / Iyy: in our window the rotors give "
+                    f"{thrust[(v, d)]:.2f} x the weight at {g[(v, d, 'airspeed_mean')]:.1f} m/s mean airspeed, "
+                    f"and the {src} Iyy is {iyy:g} kg m^2 (the paper's hover value 126.6 is twice the flight "
+                    f"controller's per-servo 63.6 at hover thrust with Iyy 0.0031).")
+
+        def elev_why(v, d, src):
+            return (f"the elevon's effectiveness grows with the airspeed over it; our window has "
+                    f"{g[(v, d, 'airspeed_mean')]:.1f} m/s mean airspeed and "
+                    + ("the model's elevons have about half the flight-test authority at low airspeed and "
+                       "more in cruise (docs/model.md)." if src == "plant" else
+                       "the controller's G follows the paper's airspeed schedule for the elevons."))
+        rows = []
+        for v in rs:
+            n_ok = sum(r["summary"]["success"] for r in rs[v])
+            bad = [f"{d.replace('_', ' ')} {'not completed' if cut[(v, d)] else 'not attempted'}"
+                   for d in (H, F) if cnt[(v, d)] == 0 or cut[(v, d)]]
+            peak = []  # highest pitch inside the first back-transition attempt
+            for r in rs[v]:
+                log = r["log"]
+                a = [t for t in r["summary"]["transitions"] if t["direction"] == F][:1]
+                for w in a:
+                    m = (log["t"] >= w["t_start_s"]) & (log["t"] <= w["t_end_s"])
+                    if m.any():
+                        peak.append(float(np.degrees(log["pitch"][m].max())))
+            why = (f"in the stop after the cruise the elevon-only aircraft holds its elevons on the limit "
+                   f"({100 * _mean([t['saturation_elevon'] for r in rs[v] for t in r['summary']['transitions'] if t['direction'] == F]):.0f} % "
+                   f"of the attempt's steps) but pitches up only to {_mean(peak):.0f} deg (mean over seeds), "
+                   "then loses control and hits the ground; its forward -> hover rows come from that attempt. "
+                   "The paper's E-tailsitter also fails the sharp stop-and-go turn; it reports an E back-"
+                   "transition from another flight." if v == "e" else "the TRE failed a transition.")
+            rows.append(claim_row(self.name, f"{v.upper()} completes both transitions", "yes",
+                                  f"{n_ok}/{len(rs[v])} flights" + (f" ({'; '.join(bad)})" if bad else ""),
+                                  not bad and n_ok == len(rs[v]), why))
+        for src in ("plant", "model"):
+            tag = "" if src == "plant" else " [controller model]"
+            for (v, d, act, pk) in (("tre", H, "tilt", "h2f_tilt_TRE"), ("e", H, "elevon", "h2f_elevon_E"),
+                                    ("tre", F, "tilt", "f2h_tilt_TRE"), ("tre", F, "elevon", "f2h_elevon_TRE"),
+                                    ("e", F, "elevon", "f2h_elevon_E")):
+                x = g[(v, d, f"{src}_{act}_eff")]
+                if not math.isfinite(x):
+                    continue
+                why = (tilt_why if act == "tilt" else elev_why)(v, d, src)
+                cut_tag = " (attempt, not completed)" if cut[(v, d)] else ""
+                rows.append(number_row(self.name, f"{v.upper()} {act} pitch effectiveness, "
+                                                  f"{d.replace('_', ' ')}{tag}{cut_tag}", PAPER[pk], x, unit, why,
+                                       "{:.1f}"))
+        for d in (H, F):
+            a, b = g[("tre", d, "plant_tilt_eff")], g[("e", d, "plant_elevon_eff")]
+            if math.isfinite(a) and math.isfinite(b):
+                pa = PAPER["h2f_tilt_TRE"] / PAPER["h2f_elevon_E"] if d == H else PAPER["f2h_tilt_TRE"] / PAPER["f2h_elevon_E"]
+                rows.append(claim_row(self.name, f"{d.replace('_', ' ')}: TRE tilt more effective than E elevons",
+                                      f"ratio {pa:.1f}", f"ratio {a / b:.1f}", a > b,
+                                      f"the E's elevons are more effective than the TRE's tilt here: the E's window is "
+                                      f"flown at {g[('e', d, 'airspeed_mean')]:.1f} m/s (strong elevons), the TRE's "
+                                      f"tilt works with {thrust[('tre', d)]:.2f} x the weight of thrust."))
+        s = g[("tre", H, "tilt_share")]
+        if math.isfinite(s):
+            rows.append(claim_row(self.name, "hover -> forward: TRE relies predominantly on tilt",
+                                  "tilt predominant", f"tilt carries {100 * s:.0f} % of the pitch acceleration",
+                                  s > 0.5, "the allocator puts most of the pitch moment on the elevons.", s))
+        a, b = g[("tre", F, "plant_tilt_eff")], g[("tre", F, "plant_elevon_eff")]
+        if math.isfinite(a) and math.isfinite(b):
+            rows.append(claim_row(self.name, "forward -> hover: TRE tilt more effective than its elevons",
+                                  "98.6 > 37.9", f"{a:.1f} vs {b:.1f}", a > b,
+                                  f"our back-transition starts from {g[('tre', F, 'airspeed_mean')]:.1f} m/s mean "
+                                  f"airspeed with {thrust[('tre', F)]:.2f} x the weight of thrust (low thrust: little "
+                                  "tilt moment, fast flow: strong elevons); the paper does not give the flight "
+                                  "condition of its back-transition."))
+        figs = [self._plot(rs, g, out)]
+        data = {f"{v}/{d}/{k}": x for (v, d, k), x in g.items()}
+        data.update({f"{v}/{d}/thrust_over_weight": x for (v, d), x in thrust.items()})
+        data["transitions"] = {v: [r["summary"]["transitions"] for r in rs[v]] for v in rs}
+        return rows, figs, data
+
+    def _plot(self, rs, g, out):
+        plt = _mpl()
+        fig, axes = plt.subplots(1, 3, figsize=(16, 4.8))
+        labels = ["TRE tilt\nh->f", "E elevon\nh->f", "TRE tilt\nf->h", "TRE elevon\nf->h", "E elevon\nf->h"]
+        keys = [("tre", "hover_to_forward", "tilt", "h2f_tilt_TRE"), ("e", "hover_to_forward", "elevon", "h2f_elevon_E"),
+                ("tre", "forward_to_hover", "tilt", "f2h_tilt_TRE"), ("tre", "forward_to_hover", "elevon", "f2h_elevon_TRE"),
+                ("e", "forward_to_hover", "elevon", "f2h_elevon_E")]
+        x = np.arange(len(keys))
+        axes[0].bar(x - 0.27, [PAPER[k[3]] for k in keys], 0.27, label="paper", color="0.6")
+        axes[0].bar(x, [g[(k[0], k[1], f"plant_{k[2]}_eff")] for k in keys], 0.27, label="ours: plant", color="tab:blue")
+        axes[0].bar(x + 0.27, [g[(k[0], k[1], f"model_{k[2]}_eff")] for k in keys], 0.27, label="ours: controller model",
+                    color="tab:orange")
+        axes[0].set_xticks(x, labels, fontsize=8)
+        axes[0].set_ylabel("pitch effectiveness [(rad/s^2)/rad]")
+        axes[0].set_title("pair pitch effectiveness in the transitions")
+        axes[0].legend(fontsize=8)
+        axes[0].grid(True, axis="y", alpha=0.3)
+        for ax, v in ((axes[1], "tre"), (axes[2], "e")):
+            log = rs[v][0]["log"]
+            t = log["t"]
+            pitch = np.degrees(log["pitch"])
+            for a, b in _spans((log["phase"] == PHASE_FLIGHT) & (pitch < -20) & (pitch > -70), t):
+                ax.axvspan(a, b, color="#ffcc80", alpha=0.6, lw=0)
+            ax.plot(t, pitch, "k", lw=1, label="pitch [deg]")
+            ax.plot(t, np.degrees(0.5 * (log["act_tilt_L"] + log["act_tilt_R"])), label="mean tilt [deg]")
+            ax.plot(t, np.degrees(0.5 * (log["act_elevon_L"] + log["act_elevon_R"])), label="mean elevon [deg]")
+            s = rs[v][0]["summary"]
+            ax.set_title(f"{v.upper()} transitions (orange){'' if s['success'] else ', ' + s['failure']}")
+            ax.set_xlabel("time [s]")
+            ax.set_ylabel("[deg]")
+            ax.legend(fontsize=8, loc="lower right")
+            ax.grid(True, alpha=0.3)
+        fig.tight_layout()
+        fig.savefig(out / "transition.png", dpi=110)
+        plt.close(fig)
+        return ("transition.png", "Left: paper vs ours (plant and controller model). Middle/right: pitch and the "
+                                  "symmetric tilt / elevon deflections with the transition windows in orange.")
+
+
+# ---------------------------------------------------------------- 7 roll authority
+class Roll(Experiment):
+    name = "roll"
+    title = "Roll authority in forward flight, TRE vs TR"
+    paper_ref = "Sec. II-B and Conclusion (claim, no number)"
+    description = ("Scenario roll_zigzag: a 150 m run-in at 16 m/s and four zig-zag legs (bank reversals at "
+                   "each waypoint) at 15 m, TRE vs TR (tilt only), in calm air (in the paper_outdoor gusts both variants miss the last zig-zag waypoint, which says nothing about roll). Roll = the ZXY "
+                   "roll angle, which in forward flight is the bank about the flight direction; error "
+                   "|roll - roll_ref| over the in-flight steps with pitch below -70 deg; saturation = fraction "
+                   "of those steps with a tilt / elevon command on its limit.")
+
+    WIND = "calm"
+
+    def seeds(self):
+        return [1] if self.quick else [1, 2, 3]
+
+    def flights(self):
+        return [Flight("roll_zigzag", v, self.WIND, s) for v in ("tre", "tr") for s in self.seeds()]
+
+    def analyse(self, results, out, params):
+        rs = {v: [results[Flight("roll_zigzag", v, self.WIND, s).key] for s in self.seeds()] for v in ("tre", "tr")}
+        n = len(self.seeds())
+        ff = {v: {k: _mean([r["summary"]["forward_flight"][k] for r in rs[v]])
+                  for k in ("roll_error_mean_deg", "roll_error_max_deg", "saturation_tilt", "saturation_elevon")}
+              for v in rs}
+        ok = {v: sum(r["summary"]["success"] for r in rs[v]) for v in rs}
+        sat = {v: ff[v]["saturation_tilt"] + (ff[v]["saturation_elevon"] if v == "tre" else 0.0) for v in rs}
+        ratio = ff["tr"]["roll_error_mean_deg"] / ff["tre"]["roll_error_mean_deg"]
+        why = ("in this model tilt alone banks the aircraft nearly as well as tilt + elevons: the TR reaches its "
+               "tilt limit more often (next row) but its error stays close to the TRE's. The model's slipstream "
+               "leaves the wing at large tilt, so the wing stops cancelling the tilted thrust's roll moment (the "
+               "windtunnel roll rows at 63 deg), which leaves tilt more roll authority than the paper's tunnel "
+               "shows.")
+        rows = [
+            claim_row(self.name, "roll tracking error in forward flight: TR worse than TRE",
+                      "TR lacks roll authority",
+                      f"mean TRE {ff['tre']['roll_error_mean_deg']:.2f} deg, TR {ff['tr']['roll_error_mean_deg']:.2f} deg "
+                      f"(x{ratio:.2f}); max {ff['tre']['roll_error_max_deg']:.1f} / {ff['tr']['roll_error_max_deg']:.1f} deg",
+                      ratio > 1.25, why + " A TR error within 25 % of the TRE's is not counted as worse.", ratio),
+            claim_row(self.name, "roll-actuator saturation in forward flight: TR more than TRE",
+                      "TR saturates", f"TR tilt {100 * sat['tr']:.2f} %, TRE tilt+elevon {100 * sat['tre']:.2f} %",
+                      sat["tr"] > sat["tre"], "the TRE saturates as often as the TR.", sat["tr"]),
+            claim_row(self.name, "TR completes the zig-zag", "- (not flown in the paper)", f"{ok['tr']}/{n} seeds",
+                      True, "", ok["tr"] / n),
+            claim_row(self.name, "TRE completes the zig-zag", "yes (implied)", f"{ok['tre']}/{n} seeds",
+                      ok["tre"] == n, "the TRE failed on some seeds.", ok["tre"] / n),
+        ]
+        rows[2].verdict = INFO
+        plt = _mpl()
+        fig, axes = plt.subplots(3, 1, figsize=(12, 8.5), sharex=True)
+        for v, c in (("tre", "tab:blue"), ("tr", "tab:red")):
+            log = rs[v][0]["log"]
+            t = log["t"]
+            fwd = (log["phase"] == PHASE_FLIGHT) & (log["pitch"] < np.radians(-70))
+            roll = np.where(fwd, np.degrees(log["roll"]), np.nan)
+            axes[0].plot(t, roll, color=c, lw=1, label=f"{v.upper()} bank")
+            axes[0].plot(t, np.where(fwd, np.degrees(log["ref_roll"]), np.nan), "--", color=c, lw=0.8,
+                         label=f"{v.upper()} reference")
+            axes[1].plot(t, np.where(fwd, np.degrees(np.abs(log["roll"] - log["ref_roll"])), np.nan), color=c, lw=1,
+                         label=v.upper())
+            axes[2].plot(t, np.degrees(log["act_tilt_L"] - log["act_tilt_R"]), color=c, lw=1,
+                         label=f"{v.upper()} tilt L - R")
+            if v == "tre":
+                axes[2].plot(t, np.degrees(log["act_elevon_L"] - log["act_elevon_R"]), color="tab:green", lw=1,
+                             label="TRE elevon L - R")
+            ax_sat = _sat_tilt(log) | (_sat_elevon(log) if v == "tre" else False)
+            for a, b in _spans(ax_sat & fwd, t):
+                axes[1].axvspan(a, b, color=c, alpha=0.2, lw=0)
+        axes[0].set_ylabel("bank (ZXY roll) [deg]")
+        axes[0].set_title("forward-flight zig-zag, seed 1 (forward flight only)")
+        axes[1].set_ylabel("|bank error| [deg]")
+        axes[1].set_title("bank error; shaded: roll actuator saturated (blue TRE, red TR)")
+        axes[2].set_ylabel("differential [deg]")
+        axes[2].set_xlabel("time [s]")
+        for ax in axes:
+            ax.legend(fontsize=8, loc="upper right", ncol=2)
+            ax.grid(True, alpha=0.3)
+        fig.tight_layout()
+        fig.savefig(out / "roll.png", dpi=110)
+        plt.close(fig)
+        return rows, [("roll.png", "Bank tracking in the forward-flight zig-zag, TRE vs TR.")], \
+            {"forward_flight": ff, "completed": ok, "seeds": self.seeds()}
+
+
+EXPERIMENTS = {c.name: c for c in (WindTunnel, Pivot, Mission, ClimbDescent, SharpTurn, Transition, Roll)}
+
+
+# ================================================================ the command
+def _run_flights(flights, params, jobs, log):
+    """Runs every distinct flight; results by key. Order of completion does not matter."""
+    todo = list(dict.fromkeys(flights))
+    results = {}
+    t0 = time.monotonic()
+    if not todo:
+        return results
+
+    def done(i, f, r):
+        s = r["summary"]
+        results[f.key] = r
+        log(f"  [{i}/{len(todo)}] {f.scenario:<14} {f.variant.upper():<3} {f.wind:<13} seed {f.seed:<3} "
+            f"{'ok    ' if s['success'] else 'FAILED'} {s['duration_s']:6.1f} s sim  "
+            f"({time.monotonic() - t0:5.1f} s elapsed)")
+
+    if jobs <= 1:
+        for i, f in enumerate(todo, 1):
+            done(i, f, _fly(params, f))
+    else:
+        import multiprocessing as mp
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as ex:
+            futs = {ex.submit(_fly, params, f): f for f in todo}
+            from concurrent.futures import as_completed
+            for i, fut in enumerate(as_completed(futs), 1):
+                done(i, futs[fut], fut.result())
+    return results
+
+
+def _fmt_table(rows):
+    lines = ["| experiment | metric | paper | ours | verdict |", "|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r.experiment} | {r.metric} | {r.paper} | {r.ours} | {r.verdict} |")
+    return "\n".join(lines)
+
+
+def run(names, out, quick=False, params=None, jobs=1, log=print):
+    """Runs the experiments `names` and writes report.md, metrics.json and the PNGs into `out` (a Path)."""
+    t_start = time.monotonic()
+    exps = [EXPERIMENTS[n](quick) for n in names]
+    flights = [f for e in exps for f in e.flights()]
+    log(f"reproduce: {len(exps)} experiment(s), {len(set(flights))} flight(s), "
+        f"{'quick' if quick else 'full'} mode, {jobs} worker(s)")
+    results = _run_flights(flights, str(params) if params else None, jobs, log)
+    all_rows, sections, metrics = [], [], {}
+    for e in exps:
+        t0 = time.monotonic()
+        rows, figs, data = e.analyse(results, out, str(params) if params else None)
+        log(f"  analysed {e.name}: {sum(r.verdict == AGREES for r in rows)}/{len(rows)} rows agree")
+        all_rows += rows
+        sections.append((e, rows, figs))
+        metrics[e.name] = {"title": e.title, "paper_ref": e.paper_ref, "description": e.description,
+                           "rows": [r.__dict__ for r in rows], "figures": [f for f, _ in figs],
+                           "data": data, "analysis_time_s": time.monotonic() - t0}
+    counts = {v: sum(r.verdict == v for r in all_rows) for v in (AGREES, QUALITATIVE, DIFFERS, INFO)}
+    meta = {"quick": quick, "experiments": names, "flights": len(set(flights)), "jobs": jobs,
+            "params": str(params) if params else None, "factor_band": FACTOR_BAND, "verdict_counts": counts,
+            "wall_time_s": time.monotonic() - t_start}
+    (out / "metrics.json").write_text(json.dumps({"meta": meta, "experiments": metrics}, indent=2, default=_json))
+    (out / "report.md").write_text(_report(sections, all_rows, meta))
+    return all_rows, meta
+
+
+def _json(x):
+    if isinstance(x, (np.floating, np.integer)):
+        return x.item()
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    raise TypeError(f"not JSON serialisable: {type(x)}")
+
+
+def _report(sections, rows, meta):
+    c = meta["verdict_counts"]
+    out = ["# tiltsitter reproduce: the paper's experiments, side by side", "",
+           f"Mode: {'quick' if meta['quick'] else 'full'}; {meta['flights']} flights; wall time "
+           f"{meta['wall_time_s']:.0f} s. Verdicts are computed from the numbers: a claim row agrees when the "
+           f"paper's qualitative statement holds in our runs; a number row agrees when ours is within a factor "
+           f"of {meta['factor_band']:g} of the paper's ('qualitative only' outside it). "
+           f"Totals: {c[AGREES]} agree, {c[QUALITATIVE]} qualitative only, {c[DIFFERS]} differ, {c[INFO]} info.",
+           "", "## Summary table", "", _fmt_table(rows), ""]
+    mism = [r for r in rows if r.verdict in (QUALITATIVE, DIFFERS)]
+    if mism:
+        out += ["## Where we do not reproduce the paper", ""]
+        for r in mism:
+            out.append(f"- **{r.experiment} / {r.metric}** ({r.verdict}): paper {r.paper}, ours {r.ours}; {r.note}")
+        out.append("")
+    for e, rs, figs in sections:
+        out += [f"## {e.title} ({e.paper_ref})", "", e.description, "", _fmt_table(rs), ""]
+        for f, cap in figs:
+            out += [f"![{cap}]({f})", "", f"*{cap}*", ""]
+    return "\n".join(out)
+
+
+def add_parser(sub):
+    """Registers `tiltsitter reproduce` on the CLI's subparsers."""
+    r = sub.add_parser("reproduce", help="run the paper's experiments and write a report with paper vs ours")
+    r.add_argument("experiments", nargs="*", metavar="EXPERIMENT",
+                   help=f"experiments to run (default: all): {', '.join(EXPERIMENTS)}")
+    r.add_argument("--out", default="runs/reproduce", help="output directory")
+    r.add_argument("--quick", action="store_true", help="fewer seeds (under 5 minutes on 2 cores)")
+    r.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1),
+                   help="worker processes for the flights (results do not depend on it)")
+    r.add_argument("--params", help="TOML file overriding the embedded parameters")
+    r.set_defaults(func=cmd_reproduce)
+
+
+def cmd_reproduce(args):
+    from .cli import UserError, _OutputDir
+    names = args.experiments or list(EXPERIMENTS)
+    unknown = [n for n in names if n not in EXPERIMENTS]
+    if unknown:
+        raise UserError(f"unknown experiment(s) {', '.join(map(repr, unknown))} (choices: {', '.join(EXPERIMENTS)})")
+    names = list(dict.fromkeys(names))
+    if args.jobs < 1:
+        raise UserError(f"--jobs = {args.jobs}: must be >= 1")
+    if args.params and not Path(args.params).is_file():
+        raise UserError(f"--params = {args.params!r}: no such file")
+    if args.params:  # fail before any flight or output on a bad file
+        from . import ConfigError, load_config
+        try:
+            load_config(args.params)
+        except ConfigError as e:
+            raise UserError(str(e))
+    with _OutputDir(args.out) as out:
+        rows, meta = run(names, out, args.quick, args.params, args.jobs, log=lambda s: print(s, flush=True))
+    c = meta["verdict_counts"]
+    print(f"{len(rows)} rows: {c[AGREES]} agree, {c[QUALITATIVE]} qualitative only, {c[DIFFERS]} differ, "
+          f"{c[INFO]} info ({meta['wall_time_s']:.0f} s)")
+    print(f"report: {args.out}/report.md, metrics: {args.out}/metrics.json")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    from .cli import main
+    sys.exit(main(["reproduce"] + sys.argv[1:]))

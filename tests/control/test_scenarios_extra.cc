@@ -1,0 +1,123 @@
+// The scenarios added for `tiltsitter reproduce` (pivot_gusts, e_takeoff,
+// e_takeoff_crosswind, transitions, roll_zigzag) and the summary metrics
+// they need (transition windows, forward-flight roll tracking, upright start).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "tiltsitter/sim/flight.h"
+
+namespace tiltsitter {
+namespace {
+
+FlightResult FlyExtra(const std::string& scenario, const std::string& variant, const std::string& wind,
+                      std::uint64_t seed) {
+  SimConfig c;
+  c.controller.variant = variant;
+  c.wind = WindPreset(wind);
+  FlightOptions opt;
+  opt.log_rate = 0;  // summaries only
+  return RunFlight(c, MakeScenario(scenario), seed, opt);
+}
+
+TEST(ScenariosExtra, ListedAndBuildable) {
+  for (const char* n : {"pivot_gusts", "e_takeoff", "e_takeoff_crosswind", "transitions", "roll_zigzag"}) {
+    bool listed = false;
+    for (const auto& [name, desc] : ScenarioList()) listed = listed || name == n;
+    EXPECT_TRUE(listed) << n;
+    EXPECT_NO_THROW(MakeScenario(n)) << n;
+  }
+  EXPECT_TRUE(MakeScenario("e_takeoff").upright_on_ground);
+  EXPECT_FALSE(MakeScenario("e_takeoff").on_ground);
+  EXPECT_FALSE(MakeScenario("mission").upright_on_ground);
+}
+
+// In calm air an upright E-tailsitter has nothing to tip it: it spools up, lifts
+// off after arm + spool time (1 s with the defaults) and completes the hover.
+TEST(ScenariosExtra, UprightTakeoffInCalmLiftsOff) {
+  const FlightResult r = FlyExtra("e_takeoff", "e", "calm", 1);
+  EXPECT_TRUE(r.summary.success) << r.summary.failure;
+  EXPECT_FALSE(r.summary.tipped_over);
+  const double hold = FlightOptions{}.arm_time + ControllerParams{}.pivot.spool_time;
+  EXPECT_GE(r.summary.liftoff_time, hold - 0.05);  // cannot lift before the thrust reaches the weight
+  EXPECT_LT(r.summary.liftoff_time, hold + 0.5);
+}
+
+// Standing on a ~1 cm base with the belly into a 6.7 m/s wind, the wind's moment
+// on the wing (about 0.37 N m at the mean speed) dwarfs the weight's restoring
+// moment (about 0.02 N m): the aircraft must tip over before the motors spool up.
+TEST(ScenariosExtra, UprightStartTipsOverBroadsideToTheWind) {
+  const FlightResult r = FlyExtra("e_takeoff", "e", "paper_outdoor", 1);
+  EXPECT_FALSE(r.summary.success);
+  EXPECT_TRUE(r.summary.tipped_over);
+  EXPECT_LT(r.summary.liftoff_time, 0.0);
+}
+
+// A TRE hover -> forward -> hover flight completes one transition each way, in
+// order, with the statistics inside their bounds.
+TEST(ScenariosExtra, TransitionWindows) {
+  const FlightResult r = FlyExtra("transitions", "tre", "calm", 1);
+  ASSERT_TRUE(r.summary.success) << r.summary.failure;
+  // Completed windows: exactly one each way, hover -> forward first; attempts
+  // (pitch excursions into the band and back) may come in between.
+  std::vector<TransitionStats> done;
+  for (const auto& t : r.summary.transitions) {
+    EXPECT_LT(t.t_start, t.t_end);
+    if (t.completed) done.push_back(t);
+  }
+  ASSERT_EQ(done.size(), 2u);
+  const TransitionStats& h2f = done[0];
+  const TransitionStats& f2h = done[1];
+  EXPECT_TRUE(h2f.to_forward);
+  EXPECT_FALSE(f2h.to_forward);
+  for (const TransitionStats* t : {&h2f, &f2h}) {
+    EXPECT_GT(t->plant_tilt_eff, 0);
+    EXPECT_GT(t->plant_elevon_eff, 0);
+    EXPECT_NEAR(t->tilt_share + t->elevon_share, 1.0, 1e-9);
+    EXPECT_GE(t->saturation_tilt, 0);
+    EXPECT_LE(t->saturation_elevon, 1);
+  }
+  EXPECT_LT(h2f.t_end, f2h.t_start);
+  // Independent rigid-body estimate of the plant's tilt column: the rotor-arm
+  // term 2 l T / Iyy at hover thrust T = m g / 2; accelerating into forward
+  // flight needs at least that thrust, and the wash on the wing changes it by
+  // far less than half, hence the loose lower bound.
+  const SimConfig c;
+  const double hover_pair = 2 * c.airframe.rotor.arm_z * 0.5 * c.airframe.mass.mass * kGravity / c.airframe.mass.iyy;
+  EXPECT_GT(h2f.plant_tilt_eff, 0.5 * hover_pair);
+}
+
+// The E variant never moves the tilt: its tilt share is zero.
+TEST(ScenariosExtra, ElevonOnlyCarriesNoTiltShare) {
+  const FlightResult r = FlyExtra("transitions", "e", "calm", 1);
+  ASSERT_FALSE(r.summary.transitions.empty());
+  EXPECT_TRUE(r.summary.transitions[0].to_forward);
+  EXPECT_EQ(r.summary.transitions[0].tilt_share, 0.0);
+  EXPECT_NEAR(r.summary.transitions[0].elevon_share, 1.0, 1e-12);
+}
+
+TEST(ScenariosExtra, ForwardFlightRollMetrics) {
+  const FlightResult tre = FlyExtra("roll_zigzag", "tre", "calm", 1);
+  const FlightResult tr = FlyExtra("roll_zigzag", "tr", "calm", 1);
+  for (const FlightResult* r : {&tre, &tr}) {
+    EXPECT_GT(r->summary.forward_samples, 1000);
+    EXPECT_GT(r->summary.roll_error_mean, 0);
+    EXPECT_GE(r->summary.roll_error_max, r->summary.roll_error_mean);
+  }
+  EXPECT_EQ(tr.summary.forward_saturation_elevon, 0.0);  // TR has no elevons to saturate
+}
+
+TEST(ScenariosExtra, SameSeedSameSummary) {
+  const FlightResult a = FlyExtra("transitions", "tre", "north_4", 3);
+  const FlightResult b = FlyExtra("transitions", "tre", "north_4", 3);
+  ASSERT_EQ(a.summary.transitions.size(), b.summary.transitions.size());
+  for (size_t i = 0; i < a.summary.transitions.size(); ++i) {
+    EXPECT_EQ(a.summary.transitions[i].plant_tilt_eff, b.summary.transitions[i].plant_tilt_eff);
+    EXPECT_EQ(a.summary.transitions[i].tilt_share, b.summary.transitions[i].tilt_share);
+  }
+  EXPECT_EQ(a.summary.roll_error_mean, b.summary.roll_error_mean);
+}
+
+}  // namespace
+}  // namespace tiltsitter

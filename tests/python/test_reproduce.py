@@ -1,0 +1,113 @@
+"""`tiltsitter reproduce`: structure of the report, computed verdicts, qualitative outcomes."""
+import json
+import subprocess
+import sys
+
+import pytest
+
+from tiltsitter import reproduce as rp
+
+QUICK = ("pivot", "climb_descent", "sharp_turn")
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "tiltsitter", *args], capture_output=True, text=True)
+
+
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    out = tmp_path_factory.mktemp("repro") / "quick"
+    r = run("reproduce", *QUICK, "--quick", "--jobs", "2", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    return out, r.stdout, json.loads((out / "metrics.json").read_text())
+
+
+def rows_of(metrics, exp):
+    return {r["metric"]: r for r in metrics["experiments"][exp]["rows"]}
+
+
+def test_report_structure(quick):
+    out, stdout, m = quick
+    assert "reproduce:" in stdout and "[1/" in stdout  # progress
+    assert set(m["experiments"]) == set(QUICK)
+    assert m["meta"]["quick"] is True and m["meta"]["factor_band"] == rp.FACTOR_BAND
+    report = (out / "report.md").read_text()
+    assert "| experiment | metric | paper | ours | verdict |" in report
+    n_rows = sum(len(e["rows"]) for e in m["experiments"].values())
+    assert sum(m["meta"]["verdict_counts"].values()) == n_rows
+    for exp in m["experiments"].values():
+        for f in exp["figures"]:
+            assert (out / f).stat().st_size > 20000, f
+            assert f"]({f})" in report  # embedded
+        for r in exp["rows"]:
+            assert r["verdict"] in (rp.AGREES, rp.QUALITATIVE, rp.DIFFERS, rp.INFO)
+            assert f"| {r['metric']} | {r['paper']} | {r['ours']} | {r['verdict']} |" in report
+            if r["verdict"] in (rp.QUALITATIVE, rp.DIFFERS):
+                assert r["note"] and r["note"] in report  # a sentence on each mismatch
+
+
+def test_number_verdicts_follow_the_numbers(quick):
+    _, _, m = quick
+    n = 0
+    for exp in m["experiments"].values():
+        for r in exp["rows"]:
+            if r["paper_value"] is not None and r["ours_value"] is not None:
+                expect = rp.AGREES if rp.within_band(r["ours_value"], r["paper_value"]) else rp.QUALITATIVE
+                assert r["verdict"] == expect, r
+                n += 1
+    assert n >= 4
+
+
+def test_verdict_rules():
+    assert rp.within_band(0.5, 1.0) and rp.within_band(2.0, 1.0) and not rp.within_band(2.01, 1.0)
+    assert not rp.within_band(-1.0, 1.0) and not rp.within_band(0.0, 1.0)
+    assert rp.number_row("x", "m", 1.0, 1.5, "m").verdict == rp.AGREES
+    far = rp.number_row("x", "m", 1.0, 3.0, "m", "because")
+    assert far.verdict == rp.QUALITATIVE and "3.00 x" in far.note and "because" in far.note
+    assert rp.claim_row("x", "m", "a", "b", True, "why").verdict == rp.AGREES
+    bad = rp.claim_row("x", "m", "a", "b", False, "why")
+    assert bad.verdict == rp.DIFFERS and bad.note == "why"
+
+
+def test_climb_descent_qualitative(quick):
+    _, _, m = quick
+    d = m["experiments"]["climb_descent"]["data"]
+    assert d["error_m"]["tre"]["descent"] < d["error_m"]["e"]["descent"]  # TRE wins the descent
+    assert d["descent_elevon_saturation"]["e"] > 0.0                    # E saturates its elevons
+    assert d["descent_elevon_saturation"]["tre"] == 0.0                  # TRE does not
+    rows = rows_of(m, "climb_descent")
+    assert rows["descent: TRE tracks better than E"]["verdict"] == rp.AGREES
+
+
+def test_sharp_turn_qualitative(quick):
+    _, _, m = quick
+    d = m["experiments"]["sharp_turn"]["data"]
+    n = len(d["seeds"])
+    assert d["completed"]["tre"] == n and d["completed"]["e"] == 0
+    assert d["elevon_saturation"]["e"] > d["elevon_saturation"]["tre"]
+
+
+def test_pivot_qualitative(quick):
+    _, _, m = quick
+    d = m["experiments"]["pivot"]["data"]
+    assert all(p["success"] for p in d["tre_wind_along_span"])
+    assert all(p["pitched_up"] for p in d["tre_into_wind"])
+    assert sum(p["tipped_over"] for p in d["e_into_wind"]) * 2 > len(d["e_into_wind"])
+
+
+def test_same_result_in_process_and_serial(quick, tmp_path):
+    """The pool cannot change the numbers: a serial in-process run gives the same rows."""
+    _, _, m = quick
+    rows, _ = rp.run(["sharp_turn"], tmp_path, quick=True, jobs=1, log=lambda s: None)
+    assert [r.__dict__ for r in rows] == m["experiments"]["sharp_turn"]["rows"]
+
+
+def test_bad_input_leaves_no_output(tmp_path):
+    out = tmp_path / "never"
+    r = run("reproduce", "nonsense", "--quick", "--out", str(out))
+    assert r.returncode == 1 and "unknown experiment" in r.stderr and "choices" in r.stderr
+    assert not out.exists() and not list(tmp_path.iterdir())
+    r = run("reproduce", "pivot", "--jobs", "0", "--out", str(out))
+    assert r.returncode == 1 and "--jobs" in r.stderr and not out.exists()
+    r = run("reproduce", "pivot", "--params", str(tmp_path / "missing.toml"), "--out", str(out))
+    assert r.returncode == 1 and "no such file" in r.stderr and not out.exists()
