@@ -4,8 +4,10 @@ C++ vector env at N = 1, 8, 64 with 1 and 2 threads, against a python loop
 over N single gymnasium envs; Hover, "actuators" mode, random actions,
 100 Hz control (10 physics steps per env step), next-step autoreset.
 Prints the median of --repeats timed runs of --steps vector steps each.
+--modes: instead, every action mode at N = 16 with 1 and 2 threads (the
+controller-backed modes run the INDI loops at 500 Hz inside each env step).
 
-    python bench/bench_envs.py [--steps 200] [--repeats 5] [--task Hover]
+    python bench/bench_envs.py [--steps 200] [--repeats 5] [--task Hover] [--modes]
 """
 from __future__ import annotations
 
@@ -20,12 +22,13 @@ import numpy as np
 import tiltsitter  # noqa: F401  registers the envs
 
 
-def bench_vector(task, n, threads, steps, repeats, seed=0):
+def bench_vector(task, n, threads, steps, repeats, seed=0, action_mode="actuators"):
     venv = gym.make_vec(f"tiltsitter/{task}-v0", num_envs=n, vectorization_mode="vector_entry_point",
-                        num_threads=threads)
+                        num_threads=threads, action_mode=action_mode)
     venv.reset(seed=seed)
     rng = np.random.default_rng(seed)
-    actions = rng.uniform(-1, 1, size=(steps, n, 6)).astype(np.float32)
+    dim = venv.single_action_space.shape[0]
+    actions = rng.uniform(-1, 1, size=(steps, n, dim)).astype(np.float32)
     rates = []
     for _ in range(repeats):
         t0 = time.perf_counter()
@@ -59,7 +62,18 @@ def main():
     p.add_argument("--task", default="Hover")
     p.add_argument("--steps", type=int, default=200, help="vector steps per timed run")
     p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--modes", action="store_true", help="every action mode at N = 16, 1 and 2 threads")
     args = p.parse_args()
+    if args.modes:
+        print(f"task {args.task}, N = 16, random actions, {args.steps} steps x {args.repeats} repeats, "
+              f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+        print(f"{'mode':>17} {'1 thread':>10} {'2 threads':>10} {'2/1':>6}")
+        for mode in tiltsitter.envs.ACTION_MODES:
+            v1 = bench_vector(args.task, 16, 1, args.steps, args.repeats, action_mode=mode)
+            v2 = bench_vector(args.task, 16, 2, args.steps, args.repeats, action_mode=mode)
+            print(f"{mode:>17} {v1:>10.0f} {v2:>10.0f} {v2 / v1:>6.2f}", flush=True)
+        print("(env-steps per second, medians)")
+        return
     print(f"task {args.task}, {args.steps} steps x {args.repeats} repeats, load average {os.getloadavg()[0]:.1f} "
           f"on {os.cpu_count()} cores")
     print(f"{'N':>4} {'python loop':>12} {'vector 1 thr':>13} {'vector 2 thr':>13} {'2/1 thr':>8} {'2 thr/loop':>10}")

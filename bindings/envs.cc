@@ -44,6 +44,7 @@ py::dict InfoDict(const Env& env) {
   d["target_W"] = Vec3(i.target.p_W);
   d["target_v_W"] = Vec3(i.target.v_W);
   d["termination"] = std::string(TerminationName(i.termination));
+  d["divergence"] = std::string(DivergenceName(i.divergence));
   d["is_success"] = i.success;
   d["action_clipped"] = i.action_clipped;
   d["mass"] = i.mass;
@@ -66,7 +67,6 @@ py::array View(std::vector<T>& v, py::ssize_t rows, py::ssize_t cols, const py::
 void BindEnvs(py::module_& m) {
   m.attr("ENV_TASKS") = py::cast(TaskNames());
   m.attr("ACTION_MODES") = py::cast(AvailableActionModes());
-  m.attr("PLANNED_ACTION_MODES") = py::cast(PlannedActionModes());
   m.attr("OBS_COMMON_DIM") = kObsCommonDim;
   {
     py::list names;
@@ -74,6 +74,9 @@ void BindEnvs(py::module_& m) {
       names.append(TerminationName(static_cast<Termination>(k)));
     }
     m.attr("TERMINATION_NAMES") = py::tuple(names);
+    py::list div;
+    for (int k = 0; k <= static_cast<int>(Divergence::kOverrate); ++k) div.append(DivergenceName(static_cast<Divergence>(k)));
+    m.attr("DIVERGENCE_NAMES") = py::tuple(div);
   }
   m.def("task_option_keys", [](const std::string& task) { return OptionKeys(VisitFn::Of(*MakeTask(task))); },
         py::arg("task"), "Names of the task options of `task` (task_options={...}).");
@@ -91,6 +94,8 @@ void BindEnvs(py::module_& m) {
       .def_readwrite("physics_steps_per_action", &EnvConfig::physics_steps_per_action)
       .def_readwrite("observation_source", &EnvConfig::observation_source)
       .def_readwrite("task_options", &EnvConfig::task_options)
+      .def_readwrite("residual_scale", &EnvConfig::residual_scale,
+                     "residual mode: a full action moves an actuator by this x half its command range")
       .def("set_randomization",
            [](EnvConfig& c, bool enabled, const OptionMap& options, const std::vector<std::string>& wind_presets) {
              RandomizationParams p;
@@ -111,6 +116,9 @@ void BindEnvs(py::module_& m) {
       .def_property_readonly("observation_low", [](const Env& e) { return py::array_t<float>(e.observation_dim(), e.observation_low().data()); })
       .def_property_readonly("observation_high", [](const Env& e) { return py::array_t<float>(e.observation_dim(), e.observation_high().data()); })
       .def_property_readonly("episode_time", [](const Env& e) { return e.task().common().episode_time; })
+      .def_property_readonly("episode_seed", &Env::episode_seed, "seed of the current episode's simulator")
+      .def_property_readonly("controller_mass", [](const Env& e) { return e.config().sim.controller.model.mass; },
+                             "kg, the controller's mass model (specific-thrust setpoints are for this mass)")
       .def("seed", &Env::Seed, py::arg("seed"), "Reseed the episode stream.")
       .def("reset", [](Env& e) {
              py::array_t<float> obs(e.observation_dim());
@@ -195,6 +203,7 @@ void BindEnvs(py::module_& m) {
              d["action_clipped"] = View(b.action_clipped, n, 0, self, "bool");
              d["is_success"] = View(b.success, n, 0, self, "bool");
              d["termination"] = View(b.termination, n, 0, self);
+             d["divergence"] = View(b.divergence, n, 0, self);
              d["t"] = View(b.t, n, 0, self);
              d["p_W"] = View(b.p_W, n, 3, self);
              d["v_W"] = View(b.v_W, n, 3, self);

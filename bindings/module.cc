@@ -123,6 +123,11 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("torque_B", [](const Simulator& s) { return Vec(s.wrench_B().torque_B); })
       .def_property_readonly("contact", [](const Simulator& s) { return s.contacts().any; })
       .def_property_readonly("tail_contact", [](const Simulator& s) { return s.contacts().tail; })
+      .def_property_readonly("diverged", &Simulator::diverged,
+                             "True once a step violated a divergence bound; step() is then a no-op until reset")
+      .def_property_readonly("divergence_reason", [](const Simulator& s) { return std::string(s.divergence_reason()); },
+                             "'none', 'nan_wind', 'nan_wrench', 'nan_state', 'physics_blowup', 'out_of_bounds', "
+                             "'overspeed' or 'overrate'")
       .def("measurements", [](const Simulator& s) {
         const Measurements& m = s.measurements();
         py::dict d;

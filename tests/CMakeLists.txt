@@ -9,6 +9,8 @@ add_executable(core_tests
   core/test_sensors.cc
   core/test_simulator.cc
   core/test_fidelity.cc
+  core/test_divergence.cc
+  core/test_config_fuzz_regressions.cc
 )
 target_link_libraries(core_tests PRIVATE tiltsitter::core GTest::gtest_main)
 target_compile_definitions(core_tests PRIVATE

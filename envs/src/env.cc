@@ -37,9 +37,9 @@ Env::Env(const EnvConfig& config) : config_(config) {
     throw ConfigError("observation_source = '" + config_.observation_source + "': must be 'state' or 'sensors'");
   }
   ValidateRandomization(config_.randomization);
-  mode_ = MakeActionMode(config_.action_mode, config_.sim);
   sim_ = std::make_unique<Simulator>(config_.sim);  // validates the plant
-  sim_->set_sensors_enabled(source_ == ObservationSource::kSensors);
+  mode_ = MakeActionMode(config_.action_mode, config_.sim, config_.residual_scale);
+  sim_->set_sensors_enabled(SensorsNeeded());
   act_dim_ = mode_->dim();
   obs_dim_ = kObsCommonDim + act_dim_ + task_->extra_obs_dim();
   ObservationBounds(*task_, act_dim_, &obs_low_, &obs_high_);
@@ -53,22 +53,24 @@ Env::~Env() = default;
 
 double Env::control_dt() const { return config_.sim.sim.physics_dt * config_.physics_steps_per_action; }
 
+bool Env::SensorsNeeded() const { return source_ == ObservationSource::kSensors || mode_->needs_sensors(); }
+
 void Env::Seed(std::uint64_t seed) { episode_rng_.Seed(seed, kEpisodeStream); }
 
 void Env::Reset(float* obs) {
-  const std::uint64_t episode_seed = episode_rng_.engine()();
+  const std::uint64_t episode_seed = episode_seed_ = episode_rng_.engine()();
   thrust_scale_ = 1.0;
   if (config_.randomization.enabled) {
     Rng plant_rng(episode_seed, kPlantStream);
     RandomizedPlant plant = Randomize(config_.sim, config_.randomization, plant_rng);
     sim_ = std::make_unique<Simulator>(plant.config);
-    sim_->set_sensors_enabled(source_ == ObservationSource::kSensors);
+    sim_->set_sensors_enabled(SensorsNeeded());
     thrust_scale_ = plant.thrust_scale;
   }
   Rng task_rng(episode_seed, kTaskStream);
   const InitialCondition ic = task_->Reset(task_rng, sim_->config().airframe);
   sim_->Reset(episode_seed, ic);
-  mode_->Reset(*sim_, task_->target());
+  mode_->Reset(*sim_, *task_);
   if (!mode_->ActionFromActuators(sim_->actuator_state(), *sim_, prev_action_.data())) {
     std::fill(prev_action_.begin(), prev_action_.end(), 0.0f);
   }
@@ -105,7 +107,7 @@ StepResult Env::Step(const float* action, float* obs) {
     u[kThrustL] *= thrust_scale_;
     u[kThrustR] *= thrust_scale_;
     sim_->Step(u);
-    if (!StateIsSane(sim_->state())) break;  // the task terminates it as diverged
+    if (sim_->diverged() || !StateIsSane(sim_->state())) break;  // the task terminates it as diverged
   }
   ++episode_steps_;
   const Outcome o = task_->Evaluate(StepView{*sim_, action_.data(), prev_action_.data(), act_dim_});
@@ -130,6 +132,7 @@ void Env::FillInfo() {
   info_.contact = sim_->contacts();
   info_.actuator_state = sim_->actuator_state();
   info_.target = task_->target();
+  info_.divergence = sim_->divergence();
   info_.thrust_scale = thrust_scale_;
   info_.mass = sim_->config().airframe.mass.mass;
 }

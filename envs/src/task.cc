@@ -73,9 +73,9 @@ double ActionChange(const StepView& view) {
 
 Termination CommonTermination(const Simulator& sim, const CommonTaskParams& p, bool contact_allowed,
                               const Vector3d& arena_center_W) {
-  // TODO(simulator): also honour Simulator::diverged() once it exists.
   const BodyState& s = sim.state();
-  if (!StateIsSane(s)) return Termination::kDiverged;
+  // A diverged simulator keeps its last good state, so its flag is what tells.
+  if (sim.diverged() || !StateIsSane(s)) return Termination::kDiverged;
   if (sim.contacts().any && (!contact_allowed || s.v_W.norm() > p.crash_speed)) return Termination::kCrash;
   if (TiltFromUp(s.q_WB) > p.max_tilt) return Termination::kAttitude;
   if ((s.p_W - arena_center_W).norm() > p.arena_radius) return Termination::kArena;

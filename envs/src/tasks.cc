@@ -29,6 +29,15 @@ Outcome Finish(double reward, Termination term, bool success, const CommonTaskPa
   return o;
 }
 
+Leg MakeLeg(Leg::Kind kind, const Vector3d& target_W, const char* name, double duration = 0.0) {
+  Leg l;
+  l.kind = kind;
+  l.target_W = target_W;
+  l.duration = duration;
+  l.name = name;
+  return l;
+}
+
 Range Pos() { return Range::Positive(); }
 Range NonNeg() { return Range::NonNegative(); }
 
@@ -81,6 +90,12 @@ Outcome HoverTask::Evaluate(const StepView& view) {
   return Finish(r, term, e < p.success_radius, p.common);
 }
 
+BaselineMission HoverTask::Baseline(const Simulator& sim) const {
+  BaselineMission m;
+  m.plan.legs = {MakeLeg(Leg::Kind::kHover, target_.p_W, "hover", params_.common.episode_time)};
+  return m;
+}
+
 // ---------------------------------------------------------------- PivotTakeoff
 
 void PivotTakeoffParams::Visit(ParamVisitor& v) {
@@ -120,6 +135,14 @@ Outcome PivotTakeoffTask::Evaluate(const StepView& view) {
                    Penalties(view, p.common);
   const bool success = e < p.success_radius && tilt < 15.0 * kDegToRad && s.v_W.norm() < 0.5;
   return Finish(r, term, success, p.common);
+}
+
+BaselineMission PivotTakeoffTask::Baseline(const Simulator& sim) const {
+  BaselineMission m;
+  m.on_ground = true;
+  m.plan.legs = {MakeLeg(Leg::Kind::kVertical, target_.p_W, "climb"),
+                 MakeLeg(Leg::Kind::kHover, target_.p_W, "hover", params_.common.episode_time)};
+  return m;
 }
 
 // ---------------------------------------------------------------- Transition
@@ -186,6 +209,18 @@ void TransitionTask::ExtraObservation(const Simulator& sim, float* out) const {
   out[1] = ClipObs(target_.v_W.y() / kObsSpeedScale, kObsBound);
   out[2] = target_.forward ? 1.0f : 0.0f;
   out[3] = ClipObs((params_.forward_time - sim.time()) / 5.0, kObsBound);
+}
+
+BaselineMission TransitionTask::Baseline(const Simulator& sim) const {
+  // About 2 s of the forward phase go into the transition itself.
+  constexpr double kTransitionTime = 2.0;  // s
+  const double length = airspeed_ * std::max(1.0, params_.forward_time - kTransitionTime);
+  const Vector3d end_W = start_W_ + length * heading_W_;
+  BaselineMission m;
+  m.cruise_airspeed = airspeed_;
+  m.plan.legs = {MakeLeg(Leg::Kind::kRoute, end_W, "forward"), MakeLeg(Leg::Kind::kGoto, end_W, "stop"),
+                 MakeLeg(Leg::Kind::kHover, end_W, "hover", params_.common.episode_time)};
+  return m;
 }
 
 // ---------------------------------------------------------------- Waypoints
@@ -263,6 +298,14 @@ void WaypointsTask::ExtraObservation(const Simulator& sim, float* out) const {
   out[3] = static_cast<float>(params_.num_waypoints - current_ + 1) / static_cast<float>(params_.num_waypoints);
 }
 
+BaselineMission WaypointsTask::Baseline(const Simulator& sim) const {
+  BaselineMission m;
+  for (int k = 1; k <= params_.num_waypoints; ++k) m.plan.legs.push_back(MakeLeg(Leg::Kind::kGoto, waypoints_[k], "wp"));
+  m.plan.legs.push_back(
+      MakeLeg(Leg::Kind::kHover, waypoints_[params_.num_waypoints], "hover", params_.common.episode_time));
+  return m;
+}
+
 // ---------------------------------------------------------------- PivotLanding
 
 void PivotLandingParams::Visit(ParamVisitor& v) {
@@ -313,6 +356,13 @@ Outcome PivotLandingTask::Evaluate(const StepView& view) {
   const bool landed = view.sim.contacts().any && belly > 0.95 && s.v_W.norm() < p.landed_speed &&
                       s.w_B.norm() < p.landed_rate;
   return Finish(r, term, landed, p.common);
+}
+
+BaselineMission PivotLandingTask::Baseline(const Simulator& sim) const {
+  const Vector3d& p = sim.state().p_W;
+  BaselineMission m;
+  m.plan.legs = {MakeLeg(Leg::Kind::kLand, Vector3d(p.x(), p.y(), 0.0), "land")};
+  return m;
 }
 
 }  // namespace tiltsitter::envs

@@ -14,6 +14,7 @@ void VectorBuffers::Resize(int n, int obs_dim) {
   action_clipped.assign(n, 0);
   success.assign(n, 0);
   termination.assign(n, 0);
+  divergence.assign(n, 0);
   t.assign(n, 0.0);
   for (auto* v : {&p_W, &v_W, &w_B, &wind_W, &target_W}) v->assign(3 * n, 0.0);
   q_WB.assign(4 * n, 0.0);
@@ -40,6 +41,7 @@ void VectorEnv::WriteInfo(int i, VectorBuffers& b) const {
   b.action_clipped[i] = info.action_clipped;
   b.success[i] = info.success;
   b.termination[i] = static_cast<std::int8_t>(info.termination);
+  b.divergence[i] = static_cast<std::int8_t>(info.divergence);
   b.t[i] = info.t;
   for (int k = 0; k < 3; ++k) {
     b.p_W[3 * i + k] = info.body.p_W[k];
@@ -69,6 +71,7 @@ void VectorEnv::CopyRow(int i, const VectorBuffers& from, VectorBuffers& to) con
   row(from.action_clipped, to.action_clipped, 1);
   row(from.success, to.success, 1);
   row(from.termination, to.termination, 1);
+  row(from.divergence, to.divergence, 1);
   row(from.t, to.t, 1);
   row(from.p_W, to.p_W, 3);
   row(from.v_W, to.v_W, 3);

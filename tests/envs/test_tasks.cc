@@ -239,19 +239,10 @@ TEST(Options, UnknownKeyAndOutOfRangeValueAreRejectedByName) {
   EXPECT_THROW(Env{c}, ConfigError);
 }
 
-TEST(Options, PlannedActionModesSayWhatIsAvailable) {
-  for (const std::string mode : {"rates", "attitude", "velocity", "residual"}) {
-    EnvConfig c = ConfigFor("Hover");
-    c.action_mode = mode;
-    try {
-      Env env(c);
-      FAIL();
-    } catch (const ConfigError& e) {
-      const std::string m = e.what();
-      EXPECT_NE(m.find("not implemented yet"), std::string::npos) << m;
-      EXPECT_NE(m.find("available modes: 'actuators'"), std::string::npos) << m;
-    }
-  }
+TEST(Options, BadModeTaskAndSizesAreRejected) {
+  EnvConfig m = ConfigFor("Hover");
+  m.action_mode = "joystick";
+  EXPECT_THROW(Env{m}, ConfigError);
   EnvConfig c = ConfigFor("Hoover");
   EXPECT_THROW(Env{c}, ConfigError);
   c = ConfigFor("Hover");

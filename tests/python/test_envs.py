@@ -8,9 +8,10 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import tiltsitter
-from tiltsitter.envs import TASKS, TiltsitterEnv, TiltsitterVectorEnv
+from tiltsitter.envs import ACTION_MODES, TASKS, TiltsitterEnv, TiltsitterVectorEnv
 
 IDS = [f"tiltsitter/{t}-v0" for t in TASKS]
+MODE_DIMS = {"actuators": 6, "rates": 4, "attitude": 4, "velocity": 3, "velocity_heading": 4, "residual": 6}
 
 
 def test_every_task_is_registered():
@@ -19,14 +20,126 @@ def test_every_task_is_registered():
         assert env_id in gym.registry
 
 
+def test_every_action_mode_is_available():
+    assert set(ACTION_MODES) == set(MODE_DIMS)
+
+
+@pytest.mark.parametrize("mode", list(MODE_DIMS))
 @pytest.mark.parametrize("env_id", IDS)
-def test_check_env_passes_without_warnings(env_id):
-    env = gym.make(env_id, action_mode="actuators")
+def test_check_env_passes_without_warnings(env_id, mode):
+    env = gym.make(env_id, action_mode=mode)
+    assert env.action_space.shape == (MODE_DIMS[mode],)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         check_env(env.unwrapped)
     assert isinstance(env.unwrapped, TiltsitterEnv)
     env.close()
+
+
+@pytest.mark.parametrize("mode", [m for m in MODE_DIMS if m != "actuators"])
+def test_controller_modes_vector_matches_single_envs_for_any_thread_count(mode):
+    n, steps, dim = 3, 200, MODE_DIMS[mode]
+    rng = np.random.default_rng(1)
+    actions = rng.uniform(-0.6, 0.6, size=(steps, n, dim)).astype(np.float32)
+    for task in ("Hover", "PivotTakeoff"):
+        runs = []
+        for threads in (1, 2):
+            venv = gym.make_vec(f"tiltsitter/{task}-v0", num_envs=n, vectorization_mode="vector_entry_point",
+                                num_threads=threads, action_mode=mode, wind="paper_outdoor")
+            obs, _ = venv.reset(seed=3)
+            out, rewards = [obs.copy()], []
+            for k in range(steps):
+                obs, r, _, _, _ = venv.step(actions[k])
+                assert venv.observation_space.contains(obs)
+                out.append(obs.copy())
+                rewards.append(r.copy())
+            runs.append((np.array(out), np.array(rewards)))
+        envs = [gym.make(f"tiltsitter/{task}-v0", action_mode=mode, wind="paper_outdoor") for _ in range(n)]
+        out, rewards, pending = [np.array([e.reset(seed=3 + i)[0] for i, e in enumerate(envs)])], [], [False] * n
+        for k in range(steps):
+            row_o, row_r = [], []
+            for i, e in enumerate(envs):
+                if pending[i]:
+                    o, _ = e.reset()
+                    r, pending[i] = 0.0, False
+                else:
+                    o, r, te, tr, _ = e.step(actions[k, i])
+                    pending[i] = te or tr
+                row_o.append(o)
+                row_r.append(r)
+            out.append(np.array(row_o))
+            rewards.append(np.array(row_r))
+        (o1, r1), (o2, r2) = runs
+        assert np.array_equal(o1, o2) and np.array_equal(r1, r2), task
+        assert np.array_equal(o1, np.array(out)) and np.array_equal(r1, np.array(rewards)), task
+
+
+@pytest.mark.parametrize("mode", list(MODE_DIMS))
+def test_every_mode_rejects_bad_actions(mode):
+    dim = MODE_DIMS[mode]
+    env = gym.make("tiltsitter/Waypoints-v0", action_mode=mode)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=rf"shape \({dim},\)"):
+        env.step(np.zeros(dim + 1, dtype=np.float32))
+    bad = np.zeros(dim)
+    bad[dim - 1] = np.nan
+    with pytest.raises(ValueError, match=rf"action\[{dim - 1}\] = nan"):
+        env.step(bad)
+    _, _, _, _, info = env.step(np.full(dim, 1.5))
+    assert info["action_clipped"]
+    venv = gym.make_vec("tiltsitter/Waypoints-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                        action_mode=mode)
+    venv.reset(seed=0)
+    a = np.zeros((2, dim), dtype=np.float32)
+    a[1, 0] = -np.inf
+    with pytest.raises(ValueError, match="env 1"):
+        venv.step(a)
+    with pytest.raises(ValueError, match=rf"shape \(2, {dim}\)"):
+        venv.step(np.zeros((2, 6 if dim != 6 else 4)))
+
+
+def test_rates_mode_holds_a_still_hover_upright():
+    """Zero body rates at the plant's hover thrust: upright and nearly in place for 5 s."""
+    opts = {"reset_tilt_deg": 0, "reset_rate": 0, "reset_speed": 0, "reset_radius": 0}
+    env = gym.make("tiltsitter/Hover-v0", action_mode="rates", task_options=opts)
+    _, info = env.reset(seed=1)
+    # Specific thrust is for the controller's mass model; the plant is heavier.
+    thrust = info["mass"] / env.unwrapped._env.controller_mass - 1.0
+    assert 0.03 < thrust < 0.12
+    z0 = info["p_W"][2]
+    for _ in range(500):
+        _, _, term, trunc, info = env.step(np.array([0, 0, 0, thrust], dtype=np.float32))
+        assert not term
+        w, x, y, z = info["q_WB"]
+        cos_tilt = 1 - 2 * (x * x + y * y)  # (R_WB e_z).z
+        assert cos_tilt > np.cos(np.radians(3))
+    assert abs(info["p_W"][2] - z0) < 1.5
+
+
+def test_velocity_mode_moves_north_and_residual_zero_holds_the_hover():
+    opts = {"reset_tilt_deg": 0, "reset_rate": 0, "reset_speed": 0, "reset_radius": 0}
+    env = gym.make("tiltsitter/Hover-v0", action_mode="velocity", task_options=opts)
+    _, info = env.reset(seed=2)
+    p0 = info["p_W"].copy()
+    for _ in range(500):
+        _, _, term, _, info = env.step(np.array([1.0 / 16.0, 0, 0], dtype=np.float32))  # 1 m/s north
+        assert not term
+    assert info["p_W"][0] - p0[0] > 3.0 and abs(info["v_W"][0] - 1.0) < 0.3
+    env = gym.make("tiltsitter/Hover-v0", action_mode="residual", wind="north_4")
+    env.reset(seed=3)
+    for _ in range(500):
+        _, _, term, _, info = env.step(np.zeros(6, dtype=np.float32))
+        assert not term
+    assert np.linalg.norm(info["p_W"] - info["target_W"]) < 1.0
+
+
+def test_divergence_reason_is_in_info():
+    env = gym.make("tiltsitter/Hover-v0")
+    _, info = env.reset(seed=0)
+    assert info["divergence"] == "none"
+    venv = TiltsitterVectorEnv(num_envs=2)
+    _, info = venv.reset(seed=0)
+    assert (info["divergence"] == 0).all() and tiltsitter.envs.DIVERGENCE_NAMES[0] == "none"
 
 
 def test_render_returns_an_rgb_frame():
@@ -157,8 +270,11 @@ def test_invalid_actions_raise_clear_errors():
 
 
 @pytest.mark.parametrize("kwargs, error, match", [
-    ({"action_mode": "rates"}, ValueError, "available modes: 'actuators'"),
-    ({"action_mode": "joystick"}, ValueError, "unknown"),
+    ({"action_mode": "joystick"}, ValueError, "unknown; available modes: 'actuators', 'rates', 'attitude'"),
+    ({"action_mode": 3}, TypeError, "action_mode"),
+    ({"residual_scale": 0}, ValueError, "residual_scale"),
+    ({"residual_scale": float("nan")}, ValueError, "residual_scale"),
+    ({"residual_scale": "big"}, ValueError, "residual_scale"),
     ({"control_rate": 300}, ValueError, "whole number"),
     ({"control_rate": -1}, ValueError, "positive"),
     ({"wind": "hurricane"}, ValueError, "hurricane"),

@@ -13,10 +13,10 @@ from .vector import TiltsitterVectorEnv
 
 TASKS = tuple(_core.ENV_TASKS)
 ACTION_MODES = tuple(_core.ACTION_MODES)
-PLANNED_ACTION_MODES = tuple(_core.PLANNED_ACTION_MODES)
 TERMINATION_NAMES = tuple(_core.TERMINATION_NAMES)  # info["termination"] codes of the vector env
+DIVERGENCE_NAMES = tuple(_core.DIVERGENCE_NAMES)  # info["divergence"] codes of the vector env
 
-__all__ = ["TASKS", "ACTION_MODES", "PLANNED_ACTION_MODES", "TERMINATION_NAMES", "TiltsitterEnv",
+__all__ = ["TASKS", "ACTION_MODES", "TERMINATION_NAMES", "DIVERGENCE_NAMES", "TiltsitterEnv",
            "TiltsitterVectorEnv", "register_envs", "env_id"]
 
 

@@ -9,6 +9,7 @@ import os
 from .. import _core
 
 DEFAULT_CONTROL_RATE = 100.0  # Hz
+DEFAULT_RESIDUAL_SCALE = 0.25  # residual mode: a full action moves an actuator by 0.25 x half its range
 
 
 def _check_str(name, value, choices=None):
@@ -36,15 +37,13 @@ def _option_map(name, options):
 
 def make_config(task: str, action_mode: str = "actuators", control_rate: float = DEFAULT_CONTROL_RATE,
                 wind: str | None = "calm", config=None, domain_randomization=None, task_options=None,
-                observation_source: str = "state") -> "_core.EnvConfig":
+                observation_source: str = "state", residual_scale: float = DEFAULT_RESIDUAL_SCALE
+                ) -> "_core.EnvConfig":
     """Build and validate the C++ EnvConfig (see docs/envs.md for every argument)."""
     _check_str("task", task, list(_core.ENV_TASKS))
     _check_str("action_mode", action_mode)
     if action_mode not in _core.ACTION_MODES:
         available = ", ".join(repr(m) for m in _core.ACTION_MODES)
-        if action_mode in _core.PLANNED_ACTION_MODES:
-            raise ValueError(f"action_mode = {action_mode!r}: not implemented yet (it needs the baseline "
-                             f"controller); available modes: {available}")
         raise ValueError(f"action_mode = {action_mode!r}: unknown; available modes: {available}")
     _check_str("observation_source", observation_source, ["state", "sensors"])
 
@@ -76,6 +75,10 @@ def make_config(task: str, action_mode: str = "actuators", control_rate: float =
     cfg.physics_steps_per_action = int(round(steps))
     cfg.observation_source = observation_source
     cfg.task_options = _option_map("task_options", task_options)
+    if isinstance(residual_scale, bool) or not isinstance(residual_scale, numbers.Real) \
+            or not math.isfinite(residual_scale) or not 0 < residual_scale <= 2:
+        raise ValueError(f"residual_scale = {residual_scale!r}: must be a number in (0, 2]")
+    cfg.residual_scale = float(residual_scale)
 
     if domain_randomization is None or domain_randomization is False:
         pass

@@ -13,7 +13,8 @@ class TiltsitterEnv(gym.Env):
     """One tailsitter env. Made by ``gymnasium.make("tiltsitter/<Task>-v0", ...)``.
 
     Keyword arguments (all validated; see docs/envs.md):
-      action_mode: "actuators" (six actuators normalised to [-1, 1]).
+      action_mode: "actuators" (six actuators), "rates", "attitude", "velocity",
+        "velocity_heading" or "residual" (docs/envs.md: entries and scalings).
       control_rate: Hz, env steps per second (default 100 = 10 physics steps).
       wind: wind preset name ("calm", "north_4", "paper_outdoor") or None to keep ``config``'s.
       config: SimConfig or TOML path of the plant (default: the embedded airframe).
@@ -21,9 +22,10 @@ class TiltsitterEnv(gym.Env):
       task_options: dict of task parameters (tiltsitter._core.task_option_keys(task)).
       observation_source: "state" (truth) or "sensors" (simulated measurements).
       render_mode: None or "rgb_array".
+      residual_scale: residual mode only: a full action moves an actuator by this x half its range.
 
     Observation: float32 vector (docs/envs.md), inside ``observation_space``.
-    Action: float32 (6,) in [-1, 1]; entries outside are clipped and
+    Action: float32 (action_dim,) in [-1, 1] (6, 4, 4, 3, 4, 6 by mode); entries outside are clipped and
     ``info["action_clipped"]`` is True; NaN/inf raise ValueError.
     """
 
@@ -31,12 +33,13 @@ class TiltsitterEnv(gym.Env):
 
     def __init__(self, task: str = "Hover", *, action_mode: str = "actuators", control_rate: float = 100.0,
                  wind: str | None = "calm", config=None, domain_randomization=None, task_options=None,
-                 observation_source: str = "state", render_mode: str | None = None):
+                 observation_source: str = "state", render_mode: str | None = None,
+                 residual_scale: float = 0.25):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode = {render_mode!r}: must be None or 'rgb_array'")
         cfg = make_config(task, action_mode=action_mode, control_rate=control_rate, wind=wind, config=config,
                           domain_randomization=domain_randomization, task_options=task_options,
-                          observation_source=observation_source)
+                          observation_source=observation_source, residual_scale=residual_scale)
         self._env = _core.Env(cfg)
         self.task = task
         self.action_mode = action_mode

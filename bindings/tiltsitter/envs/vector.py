@@ -12,7 +12,7 @@ from .. import _core
 from ._config import make_config
 
 # Info keys (arrays with num_envs rows) copied from the C++ buffers.
-INFO_KEYS = ("action_clipped", "is_success", "termination", "t", "p_W", "v_W", "w_B", "wind_W", "target_W",
+INFO_KEYS = ("action_clipped", "is_success", "termination", "divergence", "t", "p_W", "v_W", "w_B", "wind_W", "target_W",
              "q_WB", "actuator_state", "contact")
 
 

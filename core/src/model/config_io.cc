@@ -1,9 +1,11 @@
 #include "tiltsitter/model/config_io.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <set>
 #include <sstream>
 #include <toml++/toml.h>
@@ -21,6 +23,29 @@ std::string Shortest(double v) {
   std::string s(buf, r.ptr);
   if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
   return s;
+}
+
+// Text from the input made safe for a one-line message: control characters escaped.
+std::string Printable(std::string_view text) {
+  std::string out;
+  out.reserve(text.size());
+  for (const char c : text) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '\n') {
+      out += "\\n";
+    } else if (c == '\t') {
+      out += "\\t";
+    } else if (c == '\r') {
+      out += "\\r";
+    } else if (u < 0x20 || u == 0x7F) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02X", u);
+      out += buf;
+    } else {
+      out += c;
+    }
+  }
+  return out;
 }
 
 std::string Join(const std::vector<std::string>& path, std::string_view key) {
@@ -89,6 +114,9 @@ class TomlReader : public ParamVisitor {
     auto i = n->value_exact<int64_t>();
     if (!i) return Error(spec.key, *n, "must be an integer");
     if (!InRange(spec, static_cast<double>(*i))) return Error(spec.key, *n, RuleText(spec));
+    if (*i < std::numeric_limits<int>::min() || *i > std::numeric_limits<int>::max()) {
+      return Error(spec.key, *n, "must fit in a 32-bit integer");
+    }
     value = static_cast<int>(*i);
   }
   void Choice(const FieldSpec& spec, std::string& value,
@@ -117,12 +145,12 @@ class TomlReader : public ParamVisitor {
       const std::string full = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
       if (const toml::table* sub = node.as_table()) {
         if (!sections_.count(full)) {
-          errors_.push_back(Where(node) + ": unknown section [" + full + "]");
+          errors_.push_back(Where(node) + ": unknown section [" + Printable(full) + "]");
           continue;
         }
         CheckUnknown(*sub, full);
       } else if (!used_.count(full)) {
-        errors_.push_back(Where(node) + ": " + full + ": unknown key");
+        errors_.push_back(Where(node) + ": " + Printable(full) + ": unknown key");
       }
     }
   }
@@ -149,7 +177,7 @@ class TomlReader : public ParamVisitor {
   void Error(std::string_view key, const toml::node& n, const std::string& rule) {
     std::ostringstream val;
     if (auto s = n.value_exact<std::string>()) {
-      val << '"' << *s << '"';
+      val << '"' << Printable(*s) << '"';
     } else if (n.is_table()) {
       val << "<table>";
     } else if (n.is_array()) {
@@ -250,6 +278,136 @@ class Flattener : public ParamVisitor {
   std::vector<std::string>& path_ = sp_.parts;
 };
 
+bool IsBareKeyChar(char c) {
+  return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
+}
+
+// Guards for defects of toml++ 3.3 (the Debian version), found by
+// tests/fuzz/fuzz_toml; upstream fixed them later:
+//  - it classifies a non-ASCII character met where whitespace may stand
+//    (after a value, at the start of a statement, after a line-ending
+//    backslash) through a lookup that reaches __builtin_unreachable for
+//    U+00A1..U+0499 and other ranges: undefined behaviour on "x = 1 é";
+//  - it asserts (or, compiled by clang with NDEBUG, assumes) that a key
+//    follows "[" / "[[" in a table header ("[[[1]]]", "[" NUL "x]"), that an
+//    array element starts with a value ("x = [}"), and that a date-time goes
+//    on with a digit ("1979-05-27T" 0x1C "7:32", "1978-02-27 3" at a line end).
+// So, before parsing, refuse: control characters other than tab and line
+// breaks (TOML forbids them everywhere); non-ASCII outside comments; a line
+// opening with "[" that does not go on with a key, a quote or "]"; "["
+// elsewhere (an array); ':' outside strings and comments (a time) and '-'
+// right after a digit there (a date; numbers put '-' first or after 'e'). No rule
+// rejects a document that could load: keys, numbers and choices of ours are
+// ASCII, no field takes an array, a date or a time, and no choice contains
+// "[" or a line break; no key of ours holds a digit before a '-'. A small
+// lexer tells comments from strings ("#", "[", ':' or '-' inside a string are
+// none of those).
+void CheckBeforeParsing(const std::string& text, const std::string& origin) {
+  auto fail = [&](size_t pos, const std::string& what) {
+    const size_t line_begin = pos == 0 ? 0 : text.rfind('\n', pos - 1);
+    const size_t col = pos - (line_begin == std::string::npos || pos == 0 ? 0 : line_begin + 1) + 1;
+    const long line = 1 + std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(pos), '\n');
+    throw ConfigError(origin + ":" + std::to_string(line) + ":" + std::to_string(col) + ": TOML syntax error: " +
+                      what);
+  };
+  const size_t n = text.size();
+  const size_t start = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;  // UTF-8 byte order mark
+
+  // Table headers, line by line (whatever the lexical state: conservative).
+  for (size_t line_start = start; line_start < n;) {
+    size_t i = line_start;
+    while (i < n && (text[i] == ' ' || text[i] == '\t')) ++i;
+    if (i < n && text[i] == '[') {
+      ++i;
+      if (i < n && text[i] == '[') ++i;
+      while (i < n && (text[i] == ' ' || text[i] == '\t')) ++i;
+      if (i < n && !IsBareKeyChar(text[i]) && text[i] != '"' && text[i] != '\'' && text[i] != ']') {
+        fail(i, "expected a key in the table header");
+      }
+    }
+    const size_t nl = text.find('\n', line_start);
+    if (nl == std::string::npos) break;
+    line_start = nl + 1;
+  }
+
+  // The other rules need the lexical state; it follows TOML 1.0's strings.
+  enum { kCode, kComment, kBasic, kLiteral, kMultiBasic, kMultiLiteral } state = kCode;
+  // A '[' that only blanks precede on its line (or "[[" at that place) opens a table header.
+  auto AtHeaderStart = [&](size_t i) {
+    size_t j = i;
+    if (j > start && text[j - 1] == '[') --j;
+    while (j > start && (text[j - 1] == ' ' || text[j - 1] == '\t')) --j;
+    return j == start || text[j - 1] == '\n';
+  };
+  auto run = [&](size_t i, char q) {  // length of the run of q starting at i
+    size_t j = i;
+    while (j < n && text[j] == q) ++j;
+    return j - i;
+  };
+  bool escaped = false;  // the previous character was a backslash inside a basic string
+  for (size_t i = start; i < n; ++i) {
+    const char c = text[i];
+    const auto u = static_cast<unsigned char>(c);
+    if ((u < 0x20 && c != '\t' && c != '\n' && c != '\r') || u == 0x7F) {
+      char buf[48];
+      std::snprintf(buf, sizeof buf, "control character 0x%02X", u);
+      fail(i, buf);
+    }
+    if (state == kComment) {
+      if (c == '\n') state = kCode;
+      continue;
+    }
+    if (u >= 0x80) fail(i, "non-ASCII character outside a comment");
+    switch (state) {
+      case kCode:
+        if (c == '[' && !AtHeaderStart(i)) {
+          fail(i, "'[' opens an array here, and no field takes an array");
+        } else if (c == ':') {
+          fail(i, "':' of a time here, and no field takes a date or time");
+        } else if (c == '-' && i > start && text[i - 1] >= '0' && text[i - 1] <= '9') {
+          fail(i, "'-' after a digit makes a date here, and no field takes a date or time");
+        } else if (c == '#') {
+          state = kComment;
+        } else if (c == '"' || c == '\'') {
+          const bool multi = run(i, c) >= 3;
+          if (multi) i += 2;
+          state = c == '"' ? (multi ? kMultiBasic : kBasic) : (multi ? kMultiLiteral : kLiteral);
+        }
+        break;
+      case kBasic:
+        if (escaped) {
+          escaped = false;  // the escaped character (toml++ rejects invalid escapes)
+        } else if (c == '\\') {
+          escaped = true;
+        } else if (c == '"' || c == '\n') {
+          state = kCode;  // a newline is an error for toml++, which stops there
+        }
+        break;
+      case kLiteral:
+        if (c == '\'' || c == '\n') state = kCode;
+        break;
+      case kMultiBasic:
+      case kMultiLiteral: {
+        const char q = state == kMultiBasic ? '"' : '\'';
+        if (escaped) {
+          escaped = false;
+        } else if (state == kMultiBasic && c == '\\') {
+          escaped = true;
+        } else if (c == q) {
+          const size_t r = run(i, q);
+          if (r >= 3) {  // up to two quotes before the closing three belong to the string
+            i += r - 1;
+            state = kCode;
+          }
+        }
+        break;
+      }
+      case kComment:
+        break;
+    }
+  }
+}
+
 [[noreturn]] void Throw(const std::vector<std::string>& errors) {
   std::string msg;
   for (size_t i = 0; i < errors.size(); ++i) msg += (i ? "\n" : "") + errors[i];
@@ -259,13 +417,14 @@ class Flattener : public ParamVisitor {
 }  // namespace
 
 void LoadTomlString(const std::string& text, const std::string& origin, VisitFn root) {
+  CheckBeforeParsing(text, origin);
   toml::table table;
   try {
     table = toml::parse(text, origin);
   } catch (const toml::parse_error& e) {
     std::ostringstream os;
     os << origin << ":" << e.source().begin.line << ":" << e.source().begin.column
-       << ": TOML syntax error: " << e.description();
+       << ": TOML syntax error: " << Printable(e.description());
     throw ConfigError(os.str());
   }
   TomlReader reader(table, origin);

@@ -430,6 +430,10 @@ FlightResult RunFlight(const SimConfig& config, const Scenario& sc, std::uint64_
     }
     if (!sc.expect_landing && fm.mission_done()) break;
     sim.Step(cmd);
+    if (sim.diverged()) {
+      failure = std::string("diverged: ") + sim.divergence_reason();
+      break;
+    }
     const BodyState& b = sim.state();
     if (!b.p_W.allFinite() || !b.v_W.allFinite() || b.v_W.norm() > 100.0 || b.w_B.norm() > 100.0) {
       failure = "diverged: non-finite or out-of-bound state";

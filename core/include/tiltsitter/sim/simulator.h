@@ -20,8 +20,28 @@ namespace tiltsitter {
 struct SimParams {
   double physics_dt = 0.001;  // s, fixed Bullet step
   WorldParams world;
+  // Divergence bounds: a step that leaves them ends the run (Simulator::diverged()).
+  double max_speed = 100.0;         // m/s, bound on |v_W| (about 4x the aircraft's top speed)
+  double max_body_rate = 200.0;     // rad/s, bound on |w_B| (ground impacts below ~30 m/s stay under it)
+  double max_distance = 1e5;        // m, bound on |p_W|
+  double max_position_jump = 0.1;   // m, bound on |dp - v dt| in one step (Bullet's penetration push-out)
   void Visit(ParamVisitor& v);  // section "sim"
 };
+
+// Why a simulator stopped: the first bound a step violated. Terminal until Reset.
+enum class Divergence : int {
+  kNone = 0,
+  kNanWind,        // the wind sample is NaN/inf
+  kNanWrench,      // the force model (plus disturbance) returned NaN/inf
+  kNanState,       // Bullet returned a NaN/inf state or contact force
+  kPhysicsBlowup,  // the position jumped by more than the velocity explains (max_position_jump)
+  kOutOfBounds,    // |p_W| > max_distance
+  kOverspeed,      // |v_W| > max_speed
+  kOverrate,       // |w_B| > max_body_rate
+};
+// Stable snake_case name: "none", "nan_wind", "nan_wrench", "nan_state",
+// "physics_blowup", "out_of_bounds", "overspeed", "overrate".
+const char* DivergenceName(Divergence d);
 
 // Everything a simulator is built from; loadable from one TOML file.
 struct SimConfig {
@@ -49,18 +69,39 @@ class Simulator {
   explicit Simulator(const SimConfig& config);
   ~Simulator();
 
-  // Restarts time at 0 from `ic`; all random streams seeded from `seed`.
+  // Restarts time at 0 from `ic`; all random streams seeded from `seed`;
+  // clears any divergence. Throws std::invalid_argument on a non-finite `ic`
+  // or a zero quaternion. An `ic` outside the divergence bounds (or a wind
+  // that is NaN at t = 0) leaves the simulator diverged from the start.
   void Reset(std::uint64_t seed, const InitialCondition& ic);
   // One physics step with the actuator command (order of state.h).
-  // Throws std::invalid_argument on a non-finite command.
+  // Throws std::invalid_argument on a non-finite command. If the step would
+  // violate a divergence bound, the simulator becomes diverged() and keeps
+  // every output (state, wrench, actuators, wind, measurements, time) at the
+  // last good step, so no NaN is ever exposed. Step() on a diverged simulator
+  // is a no-op (after the command check) until the next Reset().
   void Step(const ActuatorVector& command);
+
+  // True once a step violated a bound of SimParams (terminal until Reset).
+  bool diverged() const { return divergence_ != Divergence::kNone; }
+  Divergence divergence() const { return divergence_; }
+  // DivergenceName(divergence()): "none" while not diverged.
+  const char* divergence_reason() const { return DivergenceName(divergence_); }
+  // One line with the offending value and the bound ("" while not diverged).
+  const std::string& divergence_detail() const { return divergence_detail_; }
+  // External disturbance wrench (N, N m in B) added to the force model on
+  // every step until changed; zero after construction (Reset keeps it).
+  // Not validated: a non-finite value makes the next step end in "nan_wrench",
+  // the path a NaN from the force model takes (tests use it as that hook).
+  void set_disturbance_B(const Wrench& w) { disturbance_B_ = w; }
+  const Wrench& disturbance_B() const { return disturbance_B_; }
 
   double time() const { return time_; }
   std::int64_t steps() const { return steps_; }
   const BodyState& state() const { return state_; }
   const ActuatorVector& actuator_state() const { return actuators_.state(); }
   const Actuators& actuators() const { return actuators_; }
-  const Vector3d& wind_W() const { return wind_.wind_W(); }
+  const Vector3d& wind_W() const { return wind_W_; }  // m/s, NED, of the last good step
   const Measurements& measurements() const { return sensors_.measurements(); }
   const Wrench& wrench_B() const { return wrench_; }
   const Vector3d& accel_W() const { return accel_W_; }
@@ -86,10 +127,21 @@ class Simulator {
   Wrench wrench_;
   Vector3d accel_W_ = Vector3d::Zero();
   ContactInfo contacts_;
+  Vector3d wind_W_ = Vector3d::Zero();
+  Wrench disturbance_B_;
+  Divergence divergence_ = Divergence::kNone;
+  std::string divergence_detail_;
   double time_ = 0;
   std::int64_t steps_ = 0;
   std::uint64_t seed_ = 0;
   bool sensors_enabled_ = true, wind_enabled_ = true;
+
+  // First bound that `next` violates after a step from `prev` (kNone if none);
+  // `prev` null at Reset. Fills `detail` only on a violation.
+  Divergence Check(const BodyState* prev, const BodyState& next, const ContactInfo& contacts,
+                   std::string& detail) const;
+  void Diverge(Divergence d, std::string detail);
+  void DivergeInStep(Divergence d, const std::string& detail);  // adds the step number and time
 };
 
 }  // namespace tiltsitter

@@ -26,6 +26,7 @@ struct EnvConfig {
   std::string observation_source = "state";  // state | sensors
   RandomizationParams randomization;
   OptionMap task_options;                 // overrides of the task's parameters (tasks.h)
+  double residual_scale = 0.25;           // -, residual mode: a full action moves an actuator by this x half its range
 };
 
 // Privileged per-step information (python: info dict).
@@ -38,6 +39,7 @@ struct EnvInfo {
   ActuatorVector actuator_state{};      // physical units
   TaskTarget target;                    // the task's current target
   Termination termination = Termination::kNone;
+  Divergence divergence = Divergence::kNone;  // why the simulator diverged (termination kDiverged)
   bool success = false;                 // the task's goal criterion holds
   bool action_clipped = false;          // some action entry was outside [-1, 1] and was clipped
   double thrust_scale = 1.0;            // this episode's hidden thrust gain (randomisation)
@@ -78,11 +80,15 @@ class Env {
   const Simulator& simulator() const { return *sim_; }
   const Task& task() const { return *task_; }
   const EnvConfig& config() const { return config_; }
+  const ActionMode& action_mode() const { return *mode_; }
+  // Seed of the current episode's simulator (drawn from the episode stream at Reset).
+  std::uint64_t episode_seed() const { return episode_seed_; }
   // Returns the index of the first non-finite entry of action, or -1.
   static int FirstNonFinite(const float* action, int n);
 
  private:
   void FillInfo();
+  bool SensorsNeeded() const;
   void Observe(float* obs);
 
   EnvConfig config_;
@@ -91,6 +97,7 @@ class Env {
   std::unique_ptr<Simulator> sim_;
   ObservationSource source_ = ObservationSource::kState;
   Rng episode_rng_;
+  std::uint64_t episode_seed_ = 0;
   double thrust_scale_ = 1.0;
   int obs_dim_ = 0, act_dim_ = 0;
   std::vector<float> obs_low_, obs_high_;

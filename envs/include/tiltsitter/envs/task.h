@@ -11,6 +11,7 @@
 #include <string_view>
 #include <vector>
 
+#include "tiltsitter/control/navigation.h"
 #include "tiltsitter/math/rng.h"
 #include "tiltsitter/model/params.h"
 #include "tiltsitter/sim/simulator.h"
@@ -67,6 +68,14 @@ struct StepView {
   int action_dim;
 };
 
+// What the baseline controller (FlightManager) flies in a task: the residual
+// action mode adds the agent's action to its command.
+struct BaselineMission {
+  FlightPlan plan;
+  bool on_ground = false;      // start lying on the ground: spool-up and pivot take-off first
+  double cruise_airspeed = 0;  // m/s, airspeed of route legs (0: the controller's guidance.max_airspeed)
+};
+
 struct Outcome {
   double reward = 0.0;
   Termination termination = Termination::kNone;  // kNone: the episode goes on
@@ -88,6 +97,8 @@ class Task {
   virtual const TaskTarget& target() const = 0;
   // Writes extra_obs_dim() observation entries (already scaled, see docs/envs.md).
   virtual void ExtraObservation(const Simulator& sim, float* out) const {}
+  // The baseline's plan for the episode just drawn (after Reset; tasks.h says what each flies).
+  virtual BaselineMission Baseline(const Simulator& sim) const = 0;
   // Centre of the arena (m, NED) for info and rendering.
   virtual Vector3d arena_center_W() const = 0;
   // The task's parameters, overridable through task options.
@@ -110,7 +121,8 @@ double TiltFromUp(const Quaterniond& q_WB);
 bool StateIsSane(const BodyState& s);
 // Mean squared difference of two actions.
 double ActionChange(const StepView& view);
-// Termination checks every task applies, in this order: divergence, ground
+// Termination checks every task applies, in this order: divergence (the
+// simulator's diverged(), or a state StateIsSane rejects), ground
 // contact (forbidden when `contact_allowed` is false, otherwise only above
 // crash_speed), tilt beyond max_tilt, distance from `arena_center_W` beyond
 // arena_radius. Returns kNone when none applies.

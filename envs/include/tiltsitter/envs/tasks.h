@@ -1,5 +1,16 @@
 // The five tasks. Parameters are task options (python task_options={...});
 // defaults and the exact reward and termination rules are in docs/envs.md.
+// Baseline(): the FlightManager's plan for the residual action mode --
+//   Hover: a hover leg at the target for the whole episode;
+//   PivotTakeoff: pivot take-off, vertical leg to the target, hover there;
+//   Transition: a route leg along the heading at the episode's airspeed,
+//     long enough to be flown until about forward_time (airspeed x
+//     (forward_time - 2 s) for the transition to forward flight), then a
+//     go-to and a hover at its end (the back-transition);
+//   Waypoints: a go-to leg per waypoint (hover-speed approach, 1 m radius,
+//     inside the task's acceptance radius), a hover at the last;
+//   PivotLanding: a landing leg at the start's horizontal position (descent,
+//     then the landing pivot when the LiDAR reads below the landing height).
 #pragma once
 
 #include <array>
@@ -30,6 +41,7 @@ class HoverTask final : public Task {
   InitialCondition Reset(Rng& rng, const Airframe& airframe) override;
   Outcome Evaluate(const StepView& view) override;
   const TaskTarget& target() const override { return target_; }
+  BaselineMission Baseline(const Simulator& sim) const override;
   Vector3d arena_center_W() const override { return target_.p_W; }
   void Visit(ParamVisitor& v) override { params_.Visit(v); }
   const CommonTaskParams& common() const override { return params_.common; }
@@ -59,6 +71,7 @@ class PivotTakeoffTask final : public Task {
   InitialCondition Reset(Rng& rng, const Airframe& airframe) override;
   Outcome Evaluate(const StepView& view) override;
   const TaskTarget& target() const override { return target_; }
+  BaselineMission Baseline(const Simulator& sim) const override;
   Vector3d arena_center_W() const override { return target_.p_W; }
   void Visit(ParamVisitor& v) override { params_.Visit(v); }
   const CommonTaskParams& common() const override { return params_.common; }
@@ -92,6 +105,7 @@ class TransitionTask final : public Task {
   Outcome Evaluate(const StepView& view) override;
   const TaskTarget& target() const override { return target_; }
   void ExtraObservation(const Simulator& sim, float* out) const override;
+  BaselineMission Baseline(const Simulator& sim) const override;
   Vector3d arena_center_W() const override { return start_W_; }
   void Visit(ParamVisitor& v) override { params_.Visit(v); }
   const CommonTaskParams& common() const override { return params_.common; }
@@ -131,6 +145,7 @@ class WaypointsTask final : public Task {
   Outcome Evaluate(const StepView& view) override;
   const TaskTarget& target() const override { return target_; }
   void ExtraObservation(const Simulator& sim, float* out) const override;
+  BaselineMission Baseline(const Simulator& sim) const override;
   Vector3d arena_center_W() const override { return waypoints_[current_]; }
   void Visit(ParamVisitor& v) override { params_.Visit(v); }
   const CommonTaskParams& common() const override { return params_.common; }
@@ -166,6 +181,7 @@ class PivotLandingTask final : public Task {
   InitialCondition Reset(Rng& rng, const Airframe& airframe) override;
   Outcome Evaluate(const StepView& view) override;
   const TaskTarget& target() const override { return target_; }
+  BaselineMission Baseline(const Simulator& sim) const override;
   Vector3d arena_center_W() const override { return target_.p_W; }
   void Visit(ParamVisitor& v) override { params_.Visit(v); }
   const CommonTaskParams& common() const override { return params_.common; }

@@ -29,6 +29,7 @@ struct VectorBuffers {
   std::vector<std::uint8_t> action_clipped;  // (N) 0/1
   std::vector<std::uint8_t> success;         // (N) 0/1
   std::vector<std::int8_t> termination;      // (N) Termination code
+  std::vector<std::int8_t> divergence;       // (N) Divergence code of the simulator (0: none)
   std::vector<double> t;              // (N) s
   std::vector<double> p_W, v_W, w_B, wind_W, target_W;  // (N x 3) m, m/s, rad/s, m/s, m
   std::vector<double> q_WB;           // (N x 4) w, x, y, z
