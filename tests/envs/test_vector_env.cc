@@ -89,15 +89,17 @@ bool BitwiseEqual(const Trace& a, const Trace& b) {
 
 class VectorEveryTask : public ::testing::TestWithParam<std::string> {};
 
-TEST_P(VectorEveryTask, IdenticalForOneTwoEightThreadsAndToSingleEnvs) {
+TEST_P(VectorEveryTask, IdenticalForOneTwoFourEightThreadsAndToSingleEnvs) {
   const EnvConfig c = ConfigFor(GetParam());
   const int act_dim = Env(c).action_dim();
   const std::vector<float> actions = Actions(kEnvs, act_dim, 42);
   const Trace t1 = RunVector(c, 1, actions);
   const Trace t2 = RunVector(c, 2, actions);
+  const Trace t4 = RunVector(c, 4, actions);
   const Trace t8 = RunVector(c, 8, actions);
   const Trace single = RunSingles(c, actions);
   EXPECT_TRUE(BitwiseEqual(t1, t2));
+  EXPECT_TRUE(BitwiseEqual(t1, t4));
   EXPECT_TRUE(BitwiseEqual(t1, t8));
   EXPECT_TRUE(BitwiseEqual(t1, single));
   // Random actions end episodes, so the autoreset path was exercised.
