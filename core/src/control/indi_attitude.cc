@@ -28,6 +28,13 @@ IndiAttitude::IndiAttitude(const ControllerParams& p)
     : p_(p), variant_(ParseVariant(p.variant)), schedule_(p.schedule), dt_(1.0 / p.indi.rate) {
   gyro_filter_.Design(p.indi.filt_cutoff, p.indi.rate);
   act_filter_.Design(p.indi.filt_cutoff, p.indi.rate);
+  // Per-update constants of the actuator model and the gains.
+  a_servo_ = 1.0 - std::exp(-dt_ / p.model.servo_tau);
+  a_motor_ = 1.0 - std::exp(-dt_ / p.model.motor_tau);
+  const auto& ip = p.indi;
+  rate_gain_ = Eigen::Vector3d(ip.ref_rate_p, ip.ref_rate_q, ip.ref_rate_r);
+  err_over_rate_ = Eigen::Vector3d(ip.ref_err_p, ip.ref_err_q, ip.ref_err_r).cwiseQuotient(rate_gain_);
+  max_rate_ = Eigen::Vector3d(ip.max_rate_p, ip.max_rate_q, ip.max_rate_r);
 }
 
 void IndiAttitude::Reset(const ActuatorVector& u, const Measurements& m) {
@@ -52,11 +59,9 @@ ActuatorVector IndiAttitude::Update(const Measurements& m, const AttitudeSetpoin
   const auto& ip = p_.indi;
 
   // Modelled actuator state: first order + rate limit driven by the last command.
-  const double a_servo = 1.0 - std::exp(-dt_ / mp.servo_tau);
-  const double a_motor = 1.0 - std::exp(-dt_ / mp.motor_tau);
   for (int i = 0; i < 6; ++i) {
     const bool motor = i == kThrustL || i == kThrustR;
-    double du = (motor ? a_motor : a_servo) * (u_cmd_[i] - u_model_[i]);
+    double du = (motor ? a_motor_ : a_servo_) * (u_cmd_[i] - u_model_[i]);
     if (!motor) du = std::clamp(du, -mp.servo_rate * dt_, mp.servo_rate * dt_);
     u_model_[i] += du;
   }
@@ -70,18 +75,15 @@ ActuatorVector IndiAttitude::Update(const Measurements& m, const AttitudeSetpoin
   first_ = false;
 
   // Attitude error (vector part of the error quaternion, as the firmware) -> rates -> accelerations.
-  const Eigen::Vector3d err_gain(ip.ref_err_p, ip.ref_err_q, ip.ref_err_r);
-  const Eigen::Vector3d rate_gain(ip.ref_rate_p, ip.ref_rate_q, ip.ref_rate_r);
-  const Eigen::Vector3d max_rate(ip.max_rate_p, ip.max_rate_q, ip.max_rate_r);
   if (sp.rate_mode) {
     rate_ref_ = sp.rate_B;
   } else {
     Eigen::Quaterniond q_err = m.q_WB_est.conjugate() * sp.q_WB;
     if (q_err.w() < 0) q_err.coeffs() = -q_err.coeffs();
-    rate_ref_ = err_gain.cwiseQuotient(rate_gain).cwiseProduct(q_err.vec()) + sp.rate_B;
+    rate_ref_ = err_over_rate_.cwiseProduct(q_err.vec()) + sp.rate_B;
   }
-  rate_ref_ = rate_ref_.cwiseMax(-max_rate).cwiseMin(max_rate);
-  const Eigen::Vector3d acc_ref = rate_gain.cwiseProduct(rate_ref_ - m.gyro_B);
+  rate_ref_ = rate_ref_.cwiseMax(-max_rate_).cwiseMin(max_rate_);
+  const Eigen::Vector3d acc_ref = rate_gain_.cwiseProduct(rate_ref_ - m.gyro_B);
 
   // Weights scheduled on pitch (table lookup, then first-order smoothing).
   const double pitch = EulerZXYFromQuat(m.q_WB_est).pitch;

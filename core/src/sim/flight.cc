@@ -1,8 +1,10 @@
 #include "tiltsitter/sim/flight.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
+#include <string>
 
 #include "tiltsitter/control/effectiveness.h"
 #include "tiltsitter/math/rotation.h"
@@ -172,6 +174,18 @@ class LogWriter {
   bool first_row_ = true;
   size_t col_ = 0;
 };
+
+// Log column names cmd_*, act_*, sat_* (kind 0, 1, 2), built once instead of per row.
+const char* ActuatorColumn(int kind, int i) {
+  static const std::array<std::array<std::string, kNumActuators>, 3> names = [] {
+    std::array<std::array<std::string, kNumActuators>, 3> n;
+    const char* prefix[3] = {"cmd_", "act_", "sat_"};
+    for (int k = 0; k < 3; ++k)
+      for (int j = 0; j < kNumActuators; ++j) n[k][j] = std::string(prefix[k]) + kActuatorNames[j];
+    return n;
+  }();
+  return names[kind][i].c_str();
+}
 
 double Percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
@@ -414,10 +428,10 @@ FlightResult RunFlight(const SimConfig& config, const Scenario& sc, std::uint64_
       lw.Add("ref_N", pref.x()); lw.Add("ref_E", pref.y()); lw.Add("ref_D", pref.z());
       lw.Add("ref_roll", er.roll); lw.Add("ref_pitch", er.pitch); lw.Add("ref_yaw", er.yaw);
       lw.Add("ref_thrust_z", fm.attitude_setpoint().thrust_z);
-      for (int i = 0; i < 6; ++i) lw.Add((std::string("cmd_") + kActuatorNames[i]).c_str(), cmd[i]);
-      for (int i = 0; i < 6; ++i) lw.Add((std::string("act_") + kActuatorNames[i]).c_str(), act[i]);
+      for (int i = 0; i < 6; ++i) lw.Add(ActuatorColumn(0, i), cmd[i]);
+      for (int i = 0; i < 6; ++i) lw.Add(ActuatorColumn(1, i), act[i]);
       for (int i = 0; i < 6; ++i)
-        lw.Add((std::string("sat_") + kActuatorNames[i]).c_str(),
+        lw.Add(ActuatorColumn(2, i),
                fm.phase() == Phase::kFlight && fm.attitude().saturated()[i]);
       lw.Add("w_tilt", fm.attitude().tilt_weight()); lw.Add("w_elevon", fm.attitude().elevon_weight());
       lw.Add("contact", sim.contacts().any); lw.Add("tail_contact", sim.contacts().tail);

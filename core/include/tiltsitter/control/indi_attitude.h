@@ -60,6 +60,8 @@ class IndiAttitude {
   Variant variant_;
   WeightSchedule schedule_;
   double dt_;
+  double a_servo_ = 0, a_motor_ = 0;  // discrete first-order factors of the actuator model
+  Eigen::Vector3d rate_gain_, err_over_rate_, max_rate_;  // REF_RATE, REF_ERR / REF_RATE, MAX_P/Q/R
   Butterworth2<3> gyro_filter_;
   Butterworth2<6> act_filter_;
   ActuatorVector u_model_{}, u_cmd_{};
