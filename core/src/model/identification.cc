@@ -43,21 +43,21 @@ TrimPoint SolveTrim(const AeroModel& model, double airspeed, double pitch) {
   return t;
 }
 
-Eigen::Matrix<double, 4, 6> Effectiveness(const AeroModel& model, const TrimPoint& trim, double h) {
+Eigen::Vector4d EffectivenessColumn(const AeroModel& model, const TrimPoint& trim, int i, double h) {
   const auto& m = model.airframe().mass;
+  ActuatorVector up = trim.actuators, um = trim.actuators;
+  up[i] += h;
+  um[i] -= h;
+  const Wrench wp = model.Compute(trim.body, up, {}, Vector3d::Zero());
+  const Wrench wm = model.Compute(trim.body, um, {}, Vector3d::Zero());
+  const Vector3d dt = (wp.torque_B - wm.torque_B) / (2 * h);
+  return Eigen::Vector4d(dt.x() / m.ixx, dt.y() / m.iyy, dt.z() / m.izz,
+                         -(wp.force_B.z() - wm.force_B.z()) / (2 * h) / m.mass);
+}
+
+Eigen::Matrix<double, 4, 6> Effectiveness(const AeroModel& model, const TrimPoint& trim, double h) {
   Eigen::Matrix<double, 4, 6> G;
-  for (int i = 0; i < kNumActuators; ++i) {
-    ActuatorVector up = trim.actuators, um = trim.actuators;
-    up[i] += h;
-    um[i] -= h;
-    const Wrench wp = model.Compute(trim.body, up, {}, Vector3d::Zero());
-    const Wrench wm = model.Compute(trim.body, um, {}, Vector3d::Zero());
-    const Vector3d dt = (wp.torque_B - wm.torque_B) / (2 * h);
-    G(0, i) = dt.x() / m.ixx;
-    G(1, i) = dt.y() / m.iyy;
-    G(2, i) = dt.z() / m.izz;
-    G(3, i) = -(wp.force_B.z() - wm.force_B.z()) / (2 * h) / m.mass;
-  }
+  for (int i = 0; i < kNumActuators; ++i) G.col(i) = EffectivenessColumn(model, trim, i, h);
   return G;
 }
 

@@ -353,7 +353,9 @@ FlightResult RunFlight(const SimConfig& config, const Scenario& sc, std::uint64_
               here.body = sim.state();
               here.body.v_W -= sim.wind_W();  // the force model sees only the air-relative velocity
               here.actuators = sim.actuator_state();
-              const Eigen::Matrix<double, 4, 6> Gp = Effectiveness(sim.aero(), here);
+              // Only the pitch row of the tilt and elevon columns is used: 4 of the 6 columns.
+              Eigen::Matrix<double, 4, 6> Gp = Eigen::Matrix<double, 4, 6>::Zero();
+              for (int j : {kTiltL, kTiltR, kElevonL, kElevonR}) Gp.col(j) = EffectivenessColumn(sim.aero(), here, j);
               const auto& Gm = fm.attitude().G();
               const auto& u = here.actuators;
               tr.plant_tilt_eff += std::abs(Gp(1, kTiltL) + Gp(1, kTiltR));

@@ -24,6 +24,8 @@ TrimPoint SolveTrim(const AeroModel& model, double airspeed, double pitch);
 // specific thrust along -z_B in m/s^2), columns per actuator unit
 // (rad, rad, N, N, rad, rad), by central differences of the force model.
 Eigen::Matrix<double, 4, 6> Effectiveness(const AeroModel& model, const TrimPoint& trim, double step = 1e-4);
+// Column `i` of Effectiveness alone (the same central difference).
+Eigen::Vector4d EffectivenessColumn(const AeroModel& model, const TrimPoint& trim, int i, double step = 1e-4);
 
 // Wind tunnel at zero angle of attack: the aircraft faces an airflow of
 // `airspeed` along its chord (forward-flight attitude, held fixed); both motors
