@@ -61,12 +61,14 @@ py::dict SummaryDict(const FlightSummary& S) {
     x["completed"] = t.completed;
     x["t_start_s"] = t.t_start;
     x["t_end_s"] = t.t_end;
-    x["plant_tilt_eff"] = t.plant_tilt_eff;
-    x["plant_elevon_eff"] = t.plant_elevon_eff;
+    // The plant's columns and the shares exist only when asked for (None otherwise).
+    auto plant = [&](double v) { return t.plant_effectiveness ? py::object(py::float_(v)) : py::object(py::none()); };
+    x["plant_tilt_eff"] = plant(t.plant_tilt_eff);
+    x["plant_elevon_eff"] = plant(t.plant_elevon_eff);
     x["model_tilt_eff"] = t.model_tilt_eff;
     x["model_elevon_eff"] = t.model_elevon_eff;
-    x["tilt_share"] = t.tilt_share;
-    x["elevon_share"] = t.elevon_share;
+    x["tilt_share"] = plant(t.tilt_share);
+    x["elevon_share"] = plant(t.elevon_share);
     x["saturation_tilt"] = t.saturation_tilt;
     x["saturation_elevon"] = t.saturation_elevon;
     x["airspeed_mean"] = t.airspeed_mean;
@@ -95,11 +97,12 @@ void BindFlight(py::module_& m) {
   m.def(
       "run_flight",
       [](const SimConfig& config, const std::string& scenario, std::uint64_t seed, double log_rate,
-         double max_time, py::object progress) {
+         double max_time, py::object progress, bool plant_effectiveness) {
         const Scenario sc = MakeScenario(scenario);
         FlightOptions opt;
         opt.log_rate = log_rate;
         opt.max_time = max_time;
+        opt.plant_effectiveness = plant_effectiveness;
         if (!progress.is_none()) {
           opt.progress = [progress](double t, const char* phase) {
             py::gil_scoped_acquire gil;
@@ -123,6 +126,8 @@ void BindFlight(py::module_& m) {
         return out;
       },
       py::arg("config"), py::arg("scenario") = "mission", py::arg("seed") = 0, py::arg("log_rate") = 100.0,
-      py::arg("max_time") = 0.0, py::arg("progress") = py::none(),
-      "Fly a built-in scenario with the baseline controller; returns {'log': {column: array}, 'summary': {...}}");
+      py::arg("max_time") = 0.0, py::arg("progress") = py::none(), py::arg("plant_effectiveness") = false,
+      "Fly a built-in scenario with the baseline controller; returns {'log': {column: array}, 'summary': {...}}.\n"
+      "plant_effectiveness: also record the plant's pitch effectiveness in each transition window\n"
+      "(finite differences of the force model; slower).");
 }

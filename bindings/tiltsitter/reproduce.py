@@ -59,7 +59,7 @@ def _fly(params, flight):
     from ._core import run_flight
     cfg = load_config(params, flight.wind)
     cfg.load_string(f'[controller]\nvariant = "{flight.variant}"\n', "reproduce")
-    res = run_flight(cfg, flight.scenario, flight.seed)
+    res = run_flight(cfg, flight.scenario, flight.seed, plant_effectiveness=True)
     return {"summary": res["summary"], "log": {k: np.asarray(v) for k, v in res["log"].items()}}
 
 

@@ -12,12 +12,13 @@ namespace tiltsitter {
 namespace {
 
 FlightResult FlyExtra(const std::string& scenario, const std::string& variant, const std::string& wind,
-                      std::uint64_t seed) {
+                      std::uint64_t seed, bool plant_effectiveness = true) {
   SimConfig c;
   c.controller.variant = variant;
   c.wind = WindPreset(wind);
   FlightOptions opt;
   opt.log_rate = 0;  // summaries only
+  opt.plant_effectiveness = plant_effectiveness;
   return RunFlight(c, MakeScenario(scenario), seed, opt);
 }
 
@@ -86,6 +87,33 @@ TEST(ScenariosExtra, TransitionWindows) {
   const SimConfig c;
   const double hover_pair = 2 * c.airframe.rotor.arm_z * 0.5 * c.airframe.mass.mass * kGravity / c.airframe.mass.iyy;
   EXPECT_GT(h2f.plant_tilt_eff, 0.5 * hover_pair);
+}
+
+// Without FlightOptions::plant_effectiveness the windows, saturation, airspeed and the
+// model's effectiveness are the same; only the plant columns and shares are absent.
+// The option only reads the state: the flight itself is bitwise the same.
+TEST(ScenariosExtra, PlantEffectivenessIsOptionalAndPassive) {
+  const FlightResult on = FlyExtra("transitions", "tre", "north_4", 2, true);
+  const FlightResult off = FlyExtra("transitions", "tre", "north_4", 2, false);
+  ASSERT_FALSE(on.summary.transitions.empty());
+  ASSERT_EQ(on.summary.transitions.size(), off.summary.transitions.size());
+  EXPECT_EQ(on.summary.duration, off.summary.duration);
+  EXPECT_EQ(on.summary.pos_error_rms, off.summary.pos_error_rms);
+  for (size_t i = 0; i < on.summary.transitions.size(); ++i) {
+    const TransitionStats &a = on.summary.transitions[i], &b = off.summary.transitions[i];
+    EXPECT_TRUE(a.plant_effectiveness);
+    EXPECT_FALSE(b.plant_effectiveness);
+    EXPECT_GT(a.plant_tilt_eff, 0);
+    EXPECT_EQ(b.plant_tilt_eff, 0.0);
+    EXPECT_EQ(b.plant_elevon_eff, 0.0);
+    EXPECT_EQ(b.tilt_share + b.elevon_share, 0.0);
+    EXPECT_EQ(a.t_start, b.t_start);
+    EXPECT_EQ(a.t_end, b.t_end);
+    EXPECT_EQ(a.model_tilt_eff, b.model_tilt_eff);
+    EXPECT_EQ(a.model_elevon_eff, b.model_elevon_eff);
+    EXPECT_EQ(a.saturation_tilt, b.saturation_tilt);
+    EXPECT_EQ(a.airspeed_mean, b.airspeed_mean);
+  }
 }
 
 // The E variant never moves the tilt: its tilt share is zero.

@@ -259,6 +259,7 @@ FlightResult RunFlight(const SimConfig& config, const Scenario& sc, std::uint64_
     if (tr_n <= 0) return;
     tr.to_forward = window_from == Side::kHover;
     tr.completed = completed;
+    tr.plant_effectiveness = opt.plant_effectiveness;
     tr.t_end = sim.time();
     const double n = static_cast<double>(tr_n);
     tr.plant_tilt_eff /= n;
@@ -321,9 +322,10 @@ FlightResult RunFlight(const SimConfig& config, const Scenario& sc, std::uint64_
           (up ? climb3_sum : descent3_sum) += e3;
           (up ? climb_n : descent_n) += 1;
         }
-        const double pitch_true = EulerZXYFromQuat(sim.state().q_WB).pitch;
+        const EulerZXY e_true = EulerZXYFromQuat(sim.state().q_WB);
+        const double pitch_true = e_true.pitch;
         if (pitch_true < kTransitionForwardPitch) {
-          const double er = std::abs(EulerZXYFromQuat(sim.state().q_WB).roll -
+          const double er = std::abs(e_true.roll -
                                      EulerZXYFromQuat(fm.attitude_setpoint().q_WB).roll);
           roll_err_sum += er;
           S.roll_error_max = std::max(S.roll_error_max, er);
@@ -349,21 +351,23 @@ FlightResult RunFlight(const SimConfig& config, const Scenario& sc, std::uint64_
               tr_m_tilt = tr_m_elev = tr_v = 0;
             }
             if (in_window) {
-              TrimPoint here;
-              here.body = sim.state();
-              here.body.v_W -= sim.wind_W();  // the force model sees only the air-relative velocity
-              here.actuators = sim.actuator_state();
-              // Only the pitch row of the tilt and elevon columns is used: 4 of the 6 columns.
-              Eigen::Matrix<double, 4, 6> Gp = Eigen::Matrix<double, 4, 6>::Zero();
-              for (int j : {kTiltL, kTiltR, kElevonL, kElevonR}) Gp.col(j) = EffectivenessColumn(sim.aero(), here, j);
               const auto& Gm = fm.attitude().G();
-              const auto& u = here.actuators;
-              tr.plant_tilt_eff += std::abs(Gp(1, kTiltL) + Gp(1, kTiltR));
-              tr.plant_elevon_eff += std::abs(Gp(1, kElevonL) + Gp(1, kElevonR));
               tr.model_tilt_eff += std::abs(Gm(1, kTiltL) + Gm(1, kTiltR));
               tr.model_elevon_eff += std::abs(Gm(1, kElevonL) + Gm(1, kElevonR));
-              tr_m_tilt += std::abs(Gp(1, kTiltL) * u[kTiltL] + Gp(1, kTiltR) * u[kTiltR]);
-              tr_m_elev += std::abs(Gp(1, kElevonL) * u[kElevonL] + Gp(1, kElevonR) * u[kElevonR]);
+              if (opt.plant_effectiveness) {
+                TrimPoint here;
+                here.body = sim.state();
+                here.body.v_W -= sim.wind_W();  // the force model sees only the air-relative velocity
+                here.actuators = sim.actuator_state();
+                // Only the pitch row of the tilt and elevon columns is used: 4 of the 6 columns.
+                Eigen::Matrix<double, 4, 6> Gp = Eigen::Matrix<double, 4, 6>::Zero();
+                for (int j : {kTiltL, kTiltR, kElevonL, kElevonR}) Gp.col(j) = EffectivenessColumn(sim.aero(), here, j);
+                const auto& u = here.actuators;
+                tr.plant_tilt_eff += std::abs(Gp(1, kTiltL) + Gp(1, kTiltR));
+                tr.plant_elevon_eff += std::abs(Gp(1, kElevonL) + Gp(1, kElevonR));
+                tr_m_tilt += std::abs(Gp(1, kTiltL) * u[kTiltL] + Gp(1, kTiltR) * u[kTiltR]);
+                tr_m_elev += std::abs(Gp(1, kElevonL) * u[kElevonL] + Gp(1, kElevonR) * u[kElevonR]);
+              }
               tr_sat_t += sat[kTiltL] || sat[kTiltR];
               tr_sat_e += sat[kElevonL] || sat[kElevonR];
               tr_v += sim.v_air_B().norm();

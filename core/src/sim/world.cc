@@ -7,12 +7,22 @@
 namespace tiltsitter {
 
 namespace {
+// Bullet's default pools hold 4096 manifolds and 4096 collision algorithms and are
+// zero-filled on construction (several ms per world: most of a Simulator::Reset).
+// This world has one possible pair (wing-ground), so small pools suffice; an
+// overflow would fall back to the heap, so the size never changes the physics.
+btDefaultCollisionConstructionInfo SmallPools() {
+  btDefaultCollisionConstructionInfo info;
+  info.m_defaultMaxPersistentManifoldPoolSize = 8;
+  info.m_defaultMaxCollisionAlgorithmPoolSize = 8;
+  return info;
+}
 btVector3 Bt(const Vector3d& v) { return btVector3(v.x(), v.y(), v.z()); }
 Vector3d Ei(const btVector3& v) { return Vector3d(v.x(), v.y(), v.z()); }
 }  // namespace
 
 struct BulletWorld::Impl {
-  btDefaultCollisionConfiguration config;
+  btDefaultCollisionConfiguration config{SmallPools()};
   btCollisionDispatcher dispatcher{&config};
   btDbvtBroadphase broadphase;
   btSequentialImpulseConstraintSolver solver;

@@ -137,42 +137,98 @@ WlsResult<NU> SolveWls(const WlsProblem<NU, NV>& p, int max_iterations = 100,
   b.template tail<NU>() = p.wu.cwiseProduct(p.up);
   const MatA A_abs = A.cwiseAbs();
 
-  Eigen::ColPivHouseholderQR<MatA> qr;
-  MatA Aw, As;
-  VecR bw, bs, row_size;
+  std::array<int, NU> free_idx;
   std::array<int, NR> order;
+  Eigen::Matrix<double, NR, NU> rows;
+  VecR rhs, row_size;
+  Eigen::Matrix<double, NU, NU> R;
+  VecU z;
   VecU target;
   for (int it = 0; it < max_iterations; ++it) {
     r.iterations = it + 1;
-    // Subproblem: minimise over the free inputs, the working set held at its
-    // bounds. A bounded column is replaced by a unit vector on its own Wu row
-    // (whose right-hand side is zeroed): orthogonal to all other columns, it
-    // decouples that input and keeps the fixed-size matrix full rank.
-    Aw = A;
-    bw = b;
+    // Subproblem: minimise over the free inputs F, the working set held at its
+    // bounds: min ||A_F x - (b - A_W u_W)||. Givens QR: the rows of A_F are
+    // rotated one by one into the triangular factor R, in decreasing order of
+    // magnitude (heavily weighted rows first keeps the solve accurate across
+    // gamma's weight ratios, Cox & Higham 1998). The Wu row of a bounded input
+    // has no entry in F and drops out; A_F has full column rank (its Wu rows are
+    // diag(wu_F) > 0), so R is invertible whatever G is. No normal equations are
+    // formed (they would square the weight ratio).
+    int nf = 0;
     for (int j = 0; j < NU; ++j) {
-      if (w[j] == 0) continue;
-      bw -= A.col(j) * u[j];
-      Aw.col(j).setZero();
-      Aw(NV + j, j) = 1.0;
-      bw[NV + j] = 0.0;
+      if (w[j] == 0) free_idx[nf++] = j;
     }
-    // Rows sorted by decreasing magnitude before the QR: with column pivoting
-    // this keeps the solve accurate across the weight ratios (heavily weighted
-    // rows first, Cox & Higham 1998), also when a whole objective row is zero.
-    for (int i = 0; i < NR; ++i) {
-      order[i] = i;
-      row_size[i] = Aw.row(i).cwiseAbs().maxCoeff();
+    int nrows = 0;
+    for (int i = 0; i < NV; ++i) {
+      double beta = b[i], size = 0;
+      for (int j = 0; j < NU; ++j) {
+        if (w[j] != 0) beta -= A(i, j) * u[j];
+      }
+      for (int k = 0; k < nf; ++k) {
+        rows(nrows, k) = A(i, free_idx[k]);
+        size = std::max(size, std::abs(rows(nrows, k)));
+      }
+      rhs[nrows] = beta;
+      row_size[nrows] = size;
+      order[nrows] = nrows;
+      ++nrows;
     }
-    std::sort(order.begin(), order.end(), [&](int i, int k) {
+    for (int k = 0; k < nf; ++k) {
+      rows.row(nrows).setZero();
+      rows(nrows, k) = A(NV + free_idx[k], free_idx[k]);
+      rhs[nrows] = b[NV + free_idx[k]];
+      row_size[nrows] = std::abs(rows(nrows, k));
+      order[nrows] = nrows;
+      ++nrows;
+    }
+    std::sort(order.begin(), order.begin() + nrows, [&](int i, int k) {
       return row_size[i] > row_size[k] || (row_size[i] == row_size[k] && i < k);
     });
-    for (int i = 0; i < NR; ++i) {
-      As.row(i) = Aw.row(order[i]);
-      bs[i] = bw[order[i]];
+    R.setZero();
+    z.setZero();
+    for (int o = 0; o < nrows; ++o) {
+      const int i = order[o];
+      double beta = rhs[i];
+      for (int k = 0; k < nf; ++k) {
+        const double ak = rows(i, k);
+        if (ak == 0.0) continue;
+        const double rho = std::sqrt(R(k, k) * R(k, k) + ak * ak);  // entries are finite and far from overflow
+        const double c = R(k, k) / rho, sn = ak / rho;
+        R(k, k) = rho;
+        for (int l = k + 1; l < nf; ++l) {
+          const double rk = R(k, l);
+          R(k, l) = c * rk + sn * rows(i, l);
+          rows(i, l) = c * rows(i, l) - sn * rk;
+        }
+        const double zk = z[k];
+        z[k] = c * zk + sn * beta;
+        beta = c * beta - sn * zk;
+      }
     }
-    qr.compute(As);
-    target = qr.solve(bs);
+    target = u;
+    for (int k = nf - 1; k >= 0; --k) {
+      double acc = z[k];
+      for (int l = k + 1; l < nf; ++l) acc -= R(k, l) * target[free_idx[l]];
+      target[free_idx[k]] = acc / R(k, k);
+    }
+    // One step of refinement by the corrected seminormal equations (Bjorck):
+    // R^T R d = A_F^T (b - A target). Rows of bounded inputs' Wu entries have no
+    // entry in F, so the full residual can be used.
+    {
+      const VecR res = b - A * target;
+      std::array<double, NU> y{};
+      for (int k = 0; k < nf; ++k) {
+        double acc = A.col(free_idx[k]).dot(res);
+        for (int l = 0; l < k; ++l) acc -= R(l, k) * y[l];
+        y[k] = acc / R(k, k);
+      }
+      for (int k = nf - 1; k >= 0; --k) {
+        double acc = y[k];
+        for (int l = k + 1; l < nf; ++l) acc -= R(k, l) * y[l];
+        y[k] = acc / R(k, k);
+      }
+      for (int k = 0; k < nf; ++k) target[free_idx[k]] += y[k];
+    }
 
     if (!target.allFinite()) break;  // degenerate data (e.g. a zero weight without asserts)
 

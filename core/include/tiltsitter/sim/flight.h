@@ -56,7 +56,10 @@ struct TransitionStats {
   bool completed = true;                  // false: went back, or the flight ended inside the window
   double t_start = 0, t_end = 0;          // s
   // Of the plant: central differences of the force model at the instantaneous
-  // air-relative state and actuator state, plant inertia.
+  // air-relative state and actuator state, plant inertia. Computed only with
+  // FlightOptions::plant_effectiveness (plant_effectiveness = true here);
+  // otherwise these and the shares below stay 0.
+  bool plant_effectiveness = false;
   double plant_tilt_eff = 0, plant_elevon_eff = 0;
   // Of the controller's own model (the G the WLS allocator used).
   double model_tilt_eff = 0, model_elevon_eff = 0;
@@ -120,6 +123,11 @@ struct FlightOptions {
   double arm_time = 0.5;    // s on the ground before spooling up
   double max_time = 0.0;    // s, override of the scenario's (0: keep)
   double settle_time = 2.0; // s simulated after disarming before the landing is judged
+  // Transition windows also record the plant's pitch effectiveness and the
+  // tilt/elevon shares (TransitionStats): 8 extra force-model evaluations per
+  // control step inside a window (about 16 % of a mission's run time), so off
+  // unless asked for (`tiltsitter reproduce` asks).
+  bool plant_effectiveness = false;
   // Called about once per simulated second with (time, phase name); may be empty.
   std::function<void(double, const char*)> progress;
 };
