@@ -38,14 +38,19 @@ static void BM_FullStep(benchmark::State& state) {
   SimConfig c;
   c.wind = WindPreset("paper_outdoor");
   Simulator sim(c);
-  InitialCondition ic = HoverAt(Vector3d(0, 0, -1e5));
+  // High above the ground (no contact) but inside the divergence bound sim.max_distance.
+  InitialCondition ic = HoverAt(Vector3d(0, 0, -0.5 * c.sim.max_distance));
   ic.actuators = {0, 0, 2.45, 2.45, 0, 0};
   sim.Reset(1, ic);
   const ActuatorVector u{0.05, -0.05, 2.45, 2.45, 0.1, -0.1};
   std::int64_t k = 0;
   for (auto _ : state) {
     sim.Step(u);
-    if (++k % 20000 == 0) {  // keep it flying near hover: re-arm outside the measured work would skew; reset is rare
+    if (sim.diverged()) {
+      state.SkipWithError("the simulator diverged: the benchmark would time a no-op");
+      break;
+    }
+    if (++k % 5000 == 0) {  // every 5 s back to hover (the open-loop command drifts off), untimed
       state.PauseTiming();
       sim.Reset(1, ic);
       state.ResumeTiming();

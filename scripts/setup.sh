@@ -23,6 +23,12 @@ DEFINES=()
 if [ "${1:-}" = "--tests" ]; then
   DEFINES=(-C cmake.define.TILTSITTER_BUILD_TESTS=ON -C cmake.define.TILTSITTER_BUILD_BENCH=ON)
   "$PY" -m pip install -q "pytest>=7" "distributed>=2023.1"
+  # The PPO example's smoke test: Stable-Baselines3 on torch's CPU build. torch
+  # is pinned to the release whose CPU wheel this machine image carries; an
+  # unpinned torch from PyPI would pull a CUDA build of several GB. Without it
+  # (install failed) the test reports itself skipped.
+  "$PY" -m pip install -q "torch==2.13.0" "stable-baselines3>=2.3" ||
+    echo "setup.sh: torch / stable-baselines3 not installed: the PPO smoke test will be skipped" >&2
 fi
 "$PY" -m pip install -q . "${DEFINES[@]}"
 command -v pyenv >/dev/null 2>&1 && pyenv rehash || true

@@ -50,6 +50,10 @@ void HoverParams::Visit(ParamVisitor& v) {
   v.Real(Spec("altitude", "m", "convention", "target height above ground", Pos()), altitude);
   v.Real(Spec("reset_radius", "m", "convention", "initial offset drawn in a ball of this radius", NonNeg()),
          reset_radius);
+  v.Real(Spec("reset_distance", "m", "convention",
+              "> 0: initial offset of exactly this length, direction uniform (0: drawn in reset_radius's ball)",
+              NonNeg()),
+         reset_distance);
   v.Real(DegSpec("reset_tilt_deg", "convention", "initial roll and pitch drawn in +-this", Range::Closed(0, 60)),
          reset_tilt);
   v.Real(Spec("reset_speed", "m/s", "convention", "initial velocity components in +-this", NonNeg()), reset_speed);
@@ -60,13 +64,18 @@ void HoverParams::Visit(ParamVisitor& v) {
   v.Real(Spec("w_tilt", "-", "convention", "weight on 1 - cos(tilt)", NonNeg()), w_tilt);
   v.Real(Spec("success_radius", "m", "convention", "position error counted as success", Pos()), success_radius);
   v.Rule(reset_radius < common.arena_radius, "reset_radius, arena_radius", "must start inside the arena");
+  v.Rule(reset_distance < common.arena_radius, "reset_distance, arena_radius", "must start inside the arena");
 }
 
 InitialCondition HoverTask::Reset(Rng& rng, const Airframe& airframe) {
   const HoverParams& p = params_;
   target_ = TaskTarget{};
   target_.p_W = Vector3d(0, 0, -p.altitude);
-  const Vector3d offset = UniformInBall(rng, p.reset_radius);
+  Vector3d offset = UniformInBall(rng, p.reset_radius);
+  if (p.reset_distance > 0) {
+    const double n = offset.norm();
+    offset = n > 0 ? Vector3d(offset * (p.reset_distance / n)) : Vector3d(p.reset_distance, 0, 0);
+  }
   EulerZXY e;
   e.roll = rng.Uniform(-p.reset_tilt, p.reset_tilt);
   e.pitch = rng.Uniform(-p.reset_tilt, p.reset_tilt);

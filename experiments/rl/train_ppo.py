@@ -70,6 +70,28 @@ def random_policy_return(args, episodes=8):
     return float(np.mean(returns))
 
 
+def evaluate(act, args, episodes=10, seed0=20_000):
+    """Position RMS error over full Hover episodes (10 s, the run's wind) started
+    exactly 1 m from the target (task option reset_distance), for a policy
+    act(obs) -> action. An episode that ends early (crash, arena) counts as not
+    held; its RMS is over the steps it flew."""
+    env = gym.make("tiltsitter/Hover-v0", action_mode=args.action_mode, wind=args.wind,
+                   task_options={"reset_distance": 1.0})
+    rms, held = [], []
+    for k in range(episodes):
+        obs, info = env.reset(seed=seed0 + k)
+        err2, done, trunc = [], False, False
+        while not done:
+            obs, _, term, trunc, info = env.step(act(obs))
+            err2.append(float(np.sum((np.asarray(info["p_W"]) - np.asarray(info["target_W"])) ** 2)))
+            done = term or trunc
+        rms.append(float(np.sqrt(np.mean(err2))))
+        held.append(bool(trunc and not term))
+    env.close()
+    return dict(episodes=episodes, start_distance_m=1.0, pos_rms_m=rms, pos_rms_mean_m=float(np.mean(rms)),
+                full_episodes=int(sum(held)))
+
+
 def main(argv=None):
     args = parse_args(argv)
     from stable_baselines3 import PPO
@@ -117,9 +139,21 @@ def main(argv=None):
 
     model.save(args.out / "policy")
     env.save(str(args.out / "vecnormalize.pkl"))
+
+    # Evaluation: the deterministic policy (observations normalised with the
+    # training statistics, frozen) against uniformly random actions.
+    env.training = False
+    space = gym.make("tiltsitter/Hover-v0", action_mode=args.action_mode).action_space
+    rng = np.random.default_rng(args.seed + 1)
+    ev_policy = evaluate(lambda o: model.predict(env.normalize_obs(o[None, :]), deterministic=True)[0][0], args)
+    ev_random = evaluate(lambda o: rng.uniform(space.low, space.high).astype(np.float32), args)
+    print(f"evaluation, started 1 m from the target, {ev_policy['episodes']} episodes: position RMS "
+          f"{ev_policy['pos_rms_mean_m']:.2f} m ({ev_policy['full_episodes']} held the full episode); "
+          f"random policy {ev_random['pos_rms_mean_m']:.2f} m ({ev_random['full_episodes']})", flush=True)
     summary = dict(timesteps=int(model.num_timesteps), seconds=elapsed, random_return=baseline,
-                   final_return=curve[-1][1] if curve else None, curve=curve, args={k: str(v) for k, v in
-                                                                                    vars(args).items()})
+                   final_return=curve[-1][1] if curve else None, curve=curve,
+                   eval=dict(policy=ev_policy, random=ev_random),
+                   args={k: str(v) for k, v in vars(args).items()})
     (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
     if curve:
         from matplotlib.backends.backend_agg import FigureCanvasAgg

@@ -133,6 +133,26 @@ TEST(Aero, SectionFullEnvelope) {
   EXPECT_GT(std::abs(fwd), 3 * std::abs(rev));
 }
 
+// The flap enters as a rotation of the flow angle by its effective shift
+// (full in forward flow, reversed_flap_factor of it in reversed flow): the
+// lift and drag equal those of the clean section at alpha + that shift, here
+// evaluated with the library's cos/sin of the summed angle. Covers the small
+// shifts of real deflections and larger ones.
+TEST(Aero, FlapShiftEqualsRotatedAngle) {
+  AeroParams p;
+  const SectionConstants k(p, 3.66, 3.5, 0.17);
+  for (double al = -3.1; al < 3.1; al += 0.037) {
+    for (double shift : {-1.3, -0.6, -0.5, -0.31, -0.07, 1e-9, 0.02, 0.24, 0.5, 0.77}) {
+      const double ca = std::cos(al), sa = std::sin(al);
+      const double eff = shift * (0.5 * (1 + ca) + 0.5 * (1 - ca) * k.rev_flap);
+      const SectionCoefficients c = SectionFast(k, ca, sa, shift);
+      const SectionCoefficients r = SectionFast(k, std::cos(al + eff), std::sin(al + eff), 0.0);
+      EXPECT_NEAR(c.cl, r.cl, 1e-13 * (1 + std::abs(r.cl))) << al << " " << shift;
+      EXPECT_NEAR(c.cd, r.cd, 1e-13 * (1 + std::abs(r.cd))) << al << " " << shift;
+    }
+  }
+}
+
 TEST(Aero, FlapThinAirfoil) {
   // 25 % flap: tau = 1 - (theta - sin theta)/pi with cos theta = -0.5.
   EXPECT_NEAR(FlapTau(0.25), 1 - (2 * kPi / 3 - std::sqrt(3) / 2) / kPi, 1e-12);

@@ -101,6 +101,27 @@ TEST(Hover, ResetStartsWithinTheResetRadiusOfTheTarget) {
   EXPECT_GT(max_offset, 0.5);  // the ball is actually used
 }
 
+// reset_distance puts the start exactly that far from the target, in every
+// direction (used to evaluate policies "started 1 m from the target").
+TEST(Hover, ResetDistanceStartsExactlyThatFar) {
+  EnvConfig c = ConfigFor("Hover");
+  c.task_options = {{"reset_distance", 1.0}};
+  Env env(c);
+  std::vector<float> obs(env.observation_dim());
+  Vector3d sum = Vector3d::Zero();
+  for (int seed = 0; seed < 50; ++seed) {
+    env.Seed(seed);
+    env.Reset(obs.data());
+    const Vector3d d = env.info().body.p_W - env.info().target.p_W;
+    EXPECT_NEAR(d.norm(), 1.0, 1e-12) << "seed " << seed;
+    sum += d;
+  }
+  EXPECT_LT(sum.norm() / 50, 0.4);  // directions spread, not one fixed offset
+  EnvConfig bad = ConfigFor("Hover");
+  bad.task_options = {{"reset_distance", 50.0}};  // beyond the 10 m arena
+  EXPECT_THROW(Env{bad}, ConfigError);
+}
+
 TEST(Hover, TrimmedLevelHoverSurvivesUntilTheTimeLimitExactly) {
   EnvConfig c = ConfigFor("Hover");
   c.task_options = {{"episode_time", 0.5}, {"reset_tilt_deg", 0}, {"reset_rate", 0}, {"reset_speed", 0},

@@ -337,3 +337,10 @@ def test_train_ppo_smoke_runs(tmp_path):
     summary = mod.main(["--smoke", "--out", str(tmp_path)])
     assert summary["timesteps"] >= 4096
     assert (tmp_path / "policy.zip").exists() and (tmp_path / "learning_curve.png").exists()
+    # The evaluation the example documents ran on both policies, from 1 m.
+    for who in ("policy", "random"):
+        ev = summary["eval"][who]
+        assert ev["episodes"] == len(ev["pos_rms_m"]) == 10
+        assert all(np.isfinite(ev["pos_rms_m"])) and 0 <= ev["full_episodes"] <= 10
+    # Random actions do not hold a hover: they leave the target by metres.
+    assert summary["eval"]["random"]["pos_rms_mean_m"] > 1.0

@@ -267,13 +267,13 @@ Wrench AeroModel::Compute(const BodyState& body, const ActuatorVector& act, cons
           q_out = 0;
           return std::pair<Vector3d, double>(Vector3d::Zero(), 0.0);
         }
-        const double V = std::sqrt(V2);
-        const SectionCoefficients c =
-            SectionFast(section_, uz / V, -ux / V, shift);
+        const double inv_v = 1.0 / std::sqrt(V2);
+        const double ca = uz * inv_v, sa = -ux * inv_v;  // angle of attack of the flow
+        const SectionCoefficients c = SectionFast(section_, ca, sa, shift);
         const double q = 0.5 * rho * V2;
         q_out = q;
-        const Vector3d eD(ux / V, 0, uz / V);
-        const Vector3d eL(-uz / V, 0, ux / V);
+        const Vector3d eD(-sa, 0, ca);  // drag along the flow, lift normal to it
+        const Vector3d eL(-ca, 0, -sa);
         return std::pair<Vector3d, double>(q * s.chord * (c.cl * eL + c.cd * eD), q * s.chord * s.chord * c.cm);
       };
 

@@ -9,16 +9,16 @@
 //   A = [sqrt(gamma) diag(wv) G ; diag(wu)]   ((NV + NU) x NU)
 //   b = [sqrt(gamma) diag(wv) v ; diag(wu) up]
 // Starting from a feasible u, each iteration solves the least squares with the
-// bounded inputs of the working set held at their bound (column-pivoted QR of
-// the stacked A, which stays well conditioned where the normal equations would
-// square gamma); it steps towards that minimiser until the first bound is hit
+// bounded inputs of the working set held at their bound (Givens QR of the free
+// columns of the stacked A, rows in decreasing magnitude, plus one refinement
+// step; no normal equations, which would square gamma's weight ratio); it
+// steps towards that minimiser until the first bound is hit
 // (added to the working set), or, when the full step is feasible, checks the
 // Lagrange multipliers of the working set and drops the most negative one.
 // All storage is fixed-size: no heap allocation, runs at the controller rate.
 #pragma once
 
 #include <Eigen/Core>
-#include <Eigen/QR>
 
 #include <algorithm>
 #include <array>

@@ -24,6 +24,7 @@ struct HoverParams {
   CommonTaskParams common = CommonDefaults(10.0, 90.0, 10.0);  // around the target
   double altitude = 10.0;         // m, target height above ground
   double reset_radius = 1.0;      // m, initial position offset drawn uniformly in a ball of this radius
+  double reset_distance = 0.0;    // m, > 0: the offset has exactly this length instead (direction uniform)
   double reset_tilt = 10.0 * kDegToRad;  // rad, initial roll and pitch drawn in +-this
   double reset_speed = 0.5;       // m/s, initial velocity components drawn in +-this
   double reset_rate = 0.5;        // rad/s, initial body-rate components drawn in +-this
