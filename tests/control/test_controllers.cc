@@ -1,5 +1,6 @@
 // Sim-in-the-loop and model tests of the baseline controller pieces.
 #include <cmath>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -69,6 +70,132 @@ TEST(Pivot, EquilibriumCommandHoldsAnyPitch) {
     EXPECT_NEAR(o.tilt, -theta, 1e-12);
     EXPECT_NEAR(o.thrust_total, p.model.mass * kGravity * p.pivot.l2 / p.pivot.l1, 1e-12);
   }
+}
+
+// The firmware form with the torque gains of a (k1, k2) pair: gain_theta = I' k1 k2,
+// gain_q = I' (k1 + k2), gain_i = 0, with I' computed here from the model.
+ControllerParams FirmwareEquivalent(ControllerParams p) {
+  const double I = p.model.iyy + p.model.mass * p.pivot.l2 * p.pivot.l2;
+  p.pivot.gains = "firmware";
+  p.pivot.gain_theta = I * p.pivot.k1 * p.pivot.k2;
+  p.pivot.gain_q = I * (p.pivot.k1 + p.pivot.k2);
+  p.pivot.gain_i = 0.0;
+  return p;
+}
+
+// Both forms evaluate the same linear law in a different order of operations: a few ulp apart.
+constexpr double kLawRoundingTol = 1e-13;
+
+TEST(Pivot, FirmwareFormIsThePaperLawWithTorqueGains) {
+  ControllerParams p;
+  p.pivot.k1 = 2.5;
+  p.pivot.k2 = 7.0;
+  PivotController paper(p), fw(FirmwareEquivalent(p));
+  ASSERT_FALSE(paper.firmware_gains());
+  ASSERT_TRUE(fw.firmware_gains());
+  int compared = 0;
+  for (double th : {-90.0, -60.0, -20.0, -3.0, 4.0})
+    for (double q : {-1.5, 0.0, 0.7})
+      for (double th_d : {0.0, -10.0})
+        for (double th_d_dot : {0.0, 0.4}) {
+          const PivotOutput a = paper.Update(th * kDegToRad, q, th_d * kDegToRad, th_d_dot);
+          const PivotOutput b = fw.Update(th * kDegToRad, q, th_d * kDegToRad, th_d_dot);
+          const double scale = std::max(1.0, std::abs(a.delta_u));
+          EXPECT_NEAR(a.delta_u, b.delta_u, kLawRoundingTol * scale) << th << " " << q << " " << th_d;
+          EXPECT_NEAR(a.thrust_total, b.thrust_total, kLawRoundingTol * std::max(1.0, a.thrust_total));
+          EXPECT_NEAR(a.tilt, b.tilt, kLawRoundingTol);
+          ++compared;
+        }
+  EXPECT_EQ(compared, 60);
+  // The torque increment is the firmware's: (gain_theta + gain_i)(theta_d - theta) - gain_q q at the arm l1;
+  // gain_i only adds to gain_theta (the firmware's integral restarts every step).
+  ControllerParams f = p;
+  f.pivot.gains = "firmware";
+  f.pivot.gain_theta = 0.5;
+  f.pivot.gain_i = 0.25;
+  f.pivot.gain_q = 0.1;
+  ControllerParams g = f;
+  g.pivot.gain_theta = 0.75;
+  g.pivot.gain_i = 0.0;
+  PivotController pf(f), pg(g);
+  const PivotOutput a = pf.Update(-0.4, 0.3, 0.0, 0.0), b = pg.Update(-0.4, 0.3, 0.0, 0.0);
+  EXPECT_NEAR(a.delta_u * f.pivot.l1, 0.75 * 0.4 - 0.1 * 0.3, 1e-15);
+  EXPECT_NEAR(a.delta_u, b.delta_u, 1e-15);
+  EXPECT_EQ(a.z, 0.0);
+}
+
+TEST(Pivot, RateFilterIsTheBilinearFirstOrderLowPass) {
+  ControllerParams p;
+  // Unfiltered (the default): the law sees the gyro as it is.
+  PivotController raw(p);
+  EXPECT_EQ(raw.Update(-1.0, 0.123456789, 0.0, 0.0).q_used, 0.123456789);
+  // 5 Hz at 500 Hz: tau = 1 / (2 pi 5), c = 2 tau / Ts; a unit step from rest gives
+  // y_k = 1 - c / (1 + c) r^(k-1), r = (c - 1) / (c + 1), close to 1 - exp(-t / tau).
+  p.pivot.rate_cutoff = 5.0;
+  PivotController pc(p);
+  pc.Reset(0.0);
+  const double tau = 1.0 / (2.0 * M_PI * 5.0), ts = 1.0 / p.indi.rate, c = 2.0 * tau / ts;
+  const double r = (c - 1.0) / (c + 1.0);
+  double worst_closed = 0, worst_cont = 0;
+  for (int k = 1; k <= 200; ++k) {
+    const double y = pc.Update(-1.0, 1.0, 0.0, 0.0).q_used;
+    worst_closed = std::max(worst_closed, std::abs(y - (1.0 - c / (1.0 + c) * std::pow(r, k - 1))));
+    // The bilinear transform is second-order accurate in Ts / tau (0.063 here); it lags by Ts / 2.
+    worst_cont = std::max(worst_cont, std::abs(y - (1.0 - std::exp(-(k - 0.5) * ts / tau))));
+  }
+  EXPECT_LT(worst_closed, 1e-12);
+  EXPECT_LT(worst_cont, 1e-3);
+  // Reset starts at steady state: a constant rate passes unchanged.
+  pc.Reset(0.3);
+  for (int k = 0; k < 10; ++k) EXPECT_NEAR(pc.Update(-1.0, 0.3, 0.0, 0.0).q_used, 0.3, 1e-15);
+}
+
+// The ideal pivot model (as IdealModelPitchErrorDecaysAtK1) in closed loop at the control rate
+// (command held between updates). Returns the pitch every control step.
+std::vector<double> IdealPivot(const ControllerParams& p, double theta0) {
+  PivotController pc(p);
+  pc.Reset(0.0);
+  const double I = pc.pivot_inertia(), m = p.model.mass, l1 = p.pivot.l1, l2 = p.pivot.l2;
+  const int sub = 10;
+  const double dt = 1.0 / p.indi.rate / sub;
+  double th = theta0, q = 0;
+  std::vector<double> out;
+  for (int k = 0; k < 2000; ++k) {
+    const PivotOutput o = pc.Update(th, q, 0.0, 0.0);
+    auto f = [&](double th_) { return (l1 * o.thrust_total * std::sin(o.tilt) - m * kGravity * l2 * std::sin(-th_)) / I; };
+    for (int j = 0; j < sub; ++j) {
+      const double k1t = q, k1q = f(th);
+      const double k2t = q + 0.5 * dt * k1q, k2q = f(th + 0.5 * dt * k1t);
+      const double k3t = q + 0.5 * dt * k2q, k3q = f(th + 0.5 * dt * k2t);
+      const double k4t = q + dt * k3q, k4q = f(th + dt * k3t);
+      th += dt / 6 * (k1t + 2 * k2t + 2 * k3t + k4t);
+      q += dt / 6 * (k1q + 2 * k2q + 2 * k3q + k4q);
+    }
+    out.push_back(th);
+  }
+  return out;
+}
+
+TEST(Pivot, FirmwareFormFliesThePaperTrajectoryOnTheIdealModel) {
+  // On the smooth pivot model the closed loop is stable and does not amplify rounding: the two
+  // forms stay within a few ulp of pitch (measured 3e-17..2e-16 rad over 4 s), bound 1e-12 rad.
+  // With the rate filter too (both forms share it).
+  for (double cutoff : {0.0, 5.0}) {
+    ControllerParams p;
+    p.pivot.rate_cutoff = cutoff;
+    const auto a = IdealPivot(p, -80 * kDegToRad), b = IdealPivot(FirmwareEquivalent(p), -80 * kDegToRad);
+    double worst = 0;
+    for (size_t k = 0; k < a.size(); ++k) worst = std::max(worst, std::abs(a[k] - b[k]));
+    EXPECT_LT(worst, 1e-12) << "cutoff " << cutoff;
+    EXPECT_LT(std::abs(a.back()), 1e-3) << "cutoff " << cutoff;
+  }
+  // Not vacuous: the 5 Hz filter visibly changes the trajectory.
+  ControllerParams p, pf;
+  pf.pivot.rate_cutoff = 5.0;
+  const auto a = IdealPivot(p, -80 * kDegToRad), b = IdealPivot(pf, -80 * kDegToRad);
+  double diff = 0;
+  for (size_t k = 0; k < a.size(); ++k) diff = std::max(diff, std::abs(a[k] - b[k]));
+  EXPECT_GT(diff, 1e-3);
 }
 
 TEST(Effectiveness, RotorColumnsAreDerivativesOfThePaperEquations) {
@@ -177,6 +304,76 @@ TEST(FlightLoop, PivotTakeoffReachesHandoverInEightWindSeeds) {
     const auto r = Fly("pivot_takeoff", "tre", seed, "paper_outdoor");
     EXPECT_GE(r.summary.handover_time, 0) << "seed " << seed;
     EXPECT_LT(r.summary.takeoff_overshoot, 10 * kDegToRad) << "seed " << seed;
+  }
+}
+
+FlightResult FlyWith(const ControllerParams& cp, const std::string& scenario, std::uint64_t seed,
+                     const std::string& wind) {
+  SimConfig c;
+  c.controller = cp;
+  c.wind = WindPreset(wind);
+  return RunFlight(c, MakeScenario(scenario), seed);
+}
+
+// RMS pitch difference (rad) between two flights over the first one's pivot take-off.
+double PivotPitchRms(const FlightResult& a, const FlightResult& b) {
+  const auto& pa = a.log.columns[a.log.column("phase")];
+  const auto& xa = a.log.columns[a.log.column("pitch")];
+  const auto& xb = b.log.columns[b.log.column("pitch")];
+  double sum = 0;
+  int n = 0;
+  for (size_t k = 0; k < pa.size() && k < xb.size(); ++k)
+    if (pa[k] == static_cast<double>(Phase::kPivotTakeoff)) {
+      sum += (xa[k] - xb[k]) * (xa[k] - xb[k]);
+      ++n;
+    }
+  return n ? std::sqrt(sum / n) : 1e9;
+}
+
+TEST(FlightLoop, FirmwareFormFliesThePaperPivotTakeoffUpToThePlantsRoundingSensitivity) {
+  // In the full plant the two forms start bitwise identical, but the ground contact (lift-off of
+  // the leading edge, tail stick-slip) turns a 1e-16 difference into a different contact event
+  // within ~0.1 s: trajectories then differ by up to ~1 deg although the laws agree to rounding.
+  // So the honest comparison is against the plant's own sensitivity: a 1-ulp change of k2 in the
+  // paper form. Over 8 calm seeds the mean RMS pitch difference during the pivot is ~0.2 deg for
+  // both the firmware form and the 1-ulp change, and ~1 deg for a 5 % error of one gain: the bound
+  // sits between them, so the test fails for a law that differs by more than rounding.
+  constexpr double kPlantRoundingTol = 0.5 * kDegToRad;
+  const ControllerParams paper;
+  ControllerParams ulp = paper;
+  ulp.pivot.k2 = std::nextafter(paper.pivot.k2, 2 * paper.pivot.k2);
+  ControllerParams wrong = FirmwareEquivalent(paper);
+  wrong.pivot.gain_q *= 1.05;
+  double fw_rms = 0, ulp_rms = 0, wrong_rms = 0;
+  const int seeds = 8;
+  for (std::uint64_t seed = 1; seed <= seeds; ++seed) {
+    const auto a = FlyWith(paper, "pivot_takeoff", seed, "calm");
+    const auto b = FlyWith(FirmwareEquivalent(paper), "pivot_takeoff", seed, "calm");
+    EXPECT_GE(a.summary.handover_time, 0) << "seed " << seed;
+    EXPECT_GE(b.summary.handover_time, 0) << "seed " << seed;
+    fw_rms += PivotPitchRms(a, b) / seeds;
+    ulp_rms += PivotPitchRms(a, FlyWith(ulp, "pivot_takeoff", seed, "calm")) / seeds;
+    wrong_rms += PivotPitchRms(a, FlyWith(wrong, "pivot_takeoff", seed, "calm")) / seeds;
+  }
+  EXPECT_LT(fw_rms, kPlantRoundingTol) << fw_rms / kDegToRad << " deg";
+  EXPECT_LT(ulp_rms, kPlantRoundingTol) << ulp_rms / kDegToRad << " deg";
+  EXPECT_GT(wrong_rms, kPlantRoundingTol) << wrong_rms / kDegToRad << " deg";
+}
+
+TEST(FlightLoop, ReferenceAirframePivotGainsCompleteThePivotTakeoff) {
+  // The reference airframe's PIVOT_GAIN_THETA 0.77, PIVOT_GAIN_Q 0.16, PIVOT_GAIN_I 0.14 and
+  // TAKEOFF_CUTOFF_Q 5 Hz, flown by the firmware form in the gusty wind of the paper's tests.
+  ControllerParams p;
+  p.pivot.gains = "firmware";
+  p.pivot.gain_theta = 0.77;
+  p.pivot.gain_q = 0.16;
+  p.pivot.gain_i = 0.14;
+  p.pivot.rate_cutoff = 5.0;
+  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+    const auto r = FlyWith(p, "pivot_takeoff", seed, "paper_outdoor");
+    EXPECT_GE(r.summary.handover_time, 0) << "seed " << seed;
+    EXPECT_LT(r.summary.takeoff_overshoot, 10 * kDegToRad) << "seed " << seed;
+    EXPECT_TRUE(r.summary.success) << "seed " << seed << ": " << r.summary.failure;
   }
 }
 

@@ -114,6 +114,33 @@ TEST(Params, ErrorsNameFileKeyValueRule) {
   EXPECT_NE(e.find("wind.preset"), std::string::npos) << e;
 }
 
+TEST(Params, PivotGainFormsAreValidated) {
+  SimConfig c;
+  LoadToml("[controller.pivot]\ngains = \"firmware\"\ngain_theta = 0.5\ngain_q = 0.1\ngain_i = 0.0\n"
+           "rate_cutoff = 5.0\n", "ok.toml", c);
+  EXPECT_EQ(c.controller.pivot.gains, "firmware");
+  EXPECT_EQ(c.controller.pivot.gain_theta, 0.5);
+  EXPECT_EQ(c.controller.pivot.rate_cutoff, 5.0);
+  std::string e = LoadError("[controller.pivot]\ngains = \"lqr\"\n");
+  EXPECT_NE(e.find("test.toml:2: controller.pivot.gains = \"lqr\": must be one of paper firmware"), std::string::npos) << e;
+  e = LoadError("[controller.pivot]\ngain_q = -0.5\n");
+  EXPECT_NE(e.find("test.toml:2: controller.pivot.gain_q = -0.5: must be in [0, 10]"), std::string::npos) << e;
+  e = LoadError("[controller.pivot]\ngain_theta = 12\n");
+  EXPECT_NE(e.find("controller.pivot.gain_theta = 12: must be in [0, 10]"), std::string::npos) << e;
+  e = LoadError("[controller.pivot]\ngain_i = \"0.1\"\n");
+  EXPECT_NE(e.find("controller.pivot.gain_i = \"0.1\": must be a number"), std::string::npos) << e;
+  e = LoadError("[controller.pivot]\ngain_thetta = 1\n");
+  EXPECT_NE(e.find("controller.pivot.gain_thetta: unknown key"), std::string::npos) << e;
+  e = LoadError("[controller.pivot]\nrate_cutoff = -1\n");
+  EXPECT_NE(e.find("controller.pivot.rate_cutoff = -1: must be >= 0"), std::string::npos) << e;
+  // Cross-field rules: stiffness in the firmware form (zero gains are fine while unused), Nyquist.
+  e = LoadError("[controller.pivot]\ngains = \"firmware\"\ngain_theta = 0\ngain_i = 0\n");
+  EXPECT_NE(e.find("gain_theta + gain_i = 0 + 0: must be > 0"), std::string::npos) << e;
+  EXPECT_EQ(LoadError("[controller.pivot]\ngain_theta = 0\ngain_i = 0\n"), "");
+  e = LoadError("[controller.pivot]\nrate_cutoff = 250\n");
+  EXPECT_NE(e.find("rate_cutoff = 250 Hz, rate = 500 Hz: must be rate_cutoff < rate / 2"), std::string::npos) << e;
+}
+
 TEST(Params, FailedLoadLeavesTargetUnchanged) {
   SimConfig c;
   EXPECT_THROW(LoadToml("[mass]\nmass = 0.3\nixx = -1\n", "t.toml", c), ConfigError);

@@ -92,7 +92,10 @@ ActuatorVector FlightManager::Update(const Measurements& m) {
       const double tilt = p_.model.max_tilt;
       cmd_ = {tilt, tilt, 0.5 * frac * t_eq, 0.5 * frac * t_eq, 0, 0};
       theta_d_ = theta;
-      if (frac >= 1.0) Enter(Phase::kPivotTakeoff, t, "spooled up");
+      if (frac >= 1.0) {
+        Enter(Phase::kPivotTakeoff, t, "spooled up");
+        pivot_.Reset(m.gyro_B.y());
+      }
       break;
     }
     case Phase::kPivotTakeoff: {
@@ -121,6 +124,7 @@ ActuatorVector FlightManager::Update(const Measurements& m) {
           variant_ != Variant::kE) {
         Enter(Phase::kPivotLanding, t, "LiDAR below the landing height");
         theta_d_ = theta;
+        pivot_.Reset(m.gyro_B.y());
       }
       break;
     }

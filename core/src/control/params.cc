@@ -1,6 +1,18 @@
 #include "tiltsitter/control/params.h"
 
+#include <charconv>
+#include <string>
+
 namespace tiltsitter {
+
+namespace {
+// Shortest decimal that reads back to v (for rule messages).
+std::string Shortest(double v) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+}  // namespace
 
 void ControlModelParams::Visit(ParamVisitor& v) {
   v.BeginSection("controller.model", "The autopilot's own vehicle model (CONTROL_EFFECTIVENESS)");
@@ -122,9 +134,25 @@ void GuidanceParams::Visit(ParamVisitor& v) {
 }
 
 void PivotParams::Visit(ParamVisitor& v) {
-  v.BeginSection("controller.pivot", "Pivot take-off and landing (Lyapunov controller of the paper)");
-  v.Real(Spec("k1", "1/s", "estimate", "pitch-error decay rate", Range::Positive()), k1);
-  v.Real(Spec("k2", "1/s", "estimate", "auxiliary-state decay rate", Range::Positive()), k2);
+  v.BeginSection("controller.pivot",
+                 "Pivot take-off and landing (the paper's Lyapunov law; gains in the paper's or the firmware's form)");
+  v.Choice(Spec("gains", "-", "paper", "paper: k1, k2 of the Lyapunov law; firmware: gain_theta, gain_q, gain_i"),
+           gains, {"paper", "firmware"});
+  v.Real(Spec("k1", "1/s", "estimate", "paper form: pitch-error decay rate", Range::Positive()), k1);
+  v.Real(Spec("k2", "1/s", "estimate", "paper form: auxiliary-state decay rate", Range::Positive()), k2);
+  v.Real(Spec("gain_theta", "N m/rad", "airframe", "firmware form: pitch-error torque gain (PIVOT_GAIN_THETA)",
+              Range::Closed(0, kMaxPivotTorqueGain)), gain_theta);
+  v.Real(Spec("gain_q", "N m s/rad", "airframe", "firmware form: pitch-rate torque gain (PIVOT_GAIN_Q)",
+              Range::Closed(0, kMaxPivotTorqueGain)), gain_q);
+  v.Real(Spec("gain_i", "N m/rad", "airframe", "firmware form: PIVOT_GAIN_I, acts as a pitch-error gain",
+              Range::Closed(0, kMaxPivotTorqueGain)), gain_i);
+  const bool stiff = gains != "firmware" || gain_theta + gain_i > 0;
+  v.Rule(stiff, "controller.pivot.gains, controller.pivot.gain_theta, controller.pivot.gain_i",
+         stiff ? std::string()
+               : "gain_theta + gain_i = " + Shortest(gain_theta) + " + " + Shortest(gain_i) +
+                     ": must be > 0 with gains = \"firmware\" (no pitch stiffness otherwise)");
+  v.Real(Spec("rate_cutoff", "Hz", "paper", "first-order low pass on q in the pivot law (TAKEOFF_CUTOFF_Q); 0: none",
+              Range::NonNegative()), rate_cutoff);
   v.Real(Spec("l1", "m", "airframe", "tilt axis -> tail (L1)", Range::Positive()), l1);
   v.Real(Spec("l2", "m", "airframe", "CG -> tail (L2)", Range::Positive()), l2);
   v.Real(Spec("weight_t", "N", "paper", "thrust scale of W (WEIGHT_T)", Range::Positive()), weight_t);
@@ -174,6 +202,11 @@ void ControllerParams::Visit(ParamVisitor& v) {
   indi.Visit(v);
   guidance.Visit(v);
   pivot.Visit(v);
+  const bool nyquist = pivot.rate_cutoff < 0.5 * indi.rate;
+  v.Rule(nyquist, "controller.pivot.rate_cutoff, controller.indi.rate",
+         nyquist ? std::string()
+                 : "rate_cutoff = " + Shortest(pivot.rate_cutoff) + " Hz, rate = " + Shortest(indi.rate) +
+                       " Hz: must be rate_cutoff < rate / 2 (Nyquist)");
   nav.Visit(v);
 }
 

@@ -92,9 +92,20 @@ struct GuidanceParams {
   void Visit(ParamVisitor& v);
 };
 
+// Upper bound of the firmware-form pivot torque gains: the pivot torque l1 * 2 T_max is about 3.5 N m,
+// so 10 N m/rad saturates it at 20 deg of pitch error; larger values are typing errors, not tunings.
+inline constexpr double kMaxPivotTorqueGain = 10.0;
+
 struct PivotParams {
+  // Which gains the pivot law uses: "paper" (k1, k2 of the Lyapunov law) or
+  // "firmware" (the airframe's torque gains gain_theta, gain_q, gain_i).
+  std::string gains = "paper";
   double k1 = 3.0;          // 1/s, pitch error decay rate
   double k2 = 10.0;         // 1/s, auxiliary state decay rate
+  double gain_theta = 0.77; // N m/rad, firmware form: pitch-error torque gain (PIVOT_GAIN_THETA)
+  double gain_q = 0.16;     // N m s/rad, firmware form: pitch-rate torque gain (PIVOT_GAIN_Q)
+  double gain_i = 0.14;     // N m/rad, firmware form: PIVOT_GAIN_I (its integral restarts every step: a second pitch-error gain)
+  double rate_cutoff = 0.0; // Hz, first-order low pass on q in the pivot law (TAKEOFF_CUTOFF_Q); 0: unfiltered gyro
   double l1 = 0.23;         // m, tilt axis -> tail (L1)
   double l2 = 0.16;         // m, CG -> tail (L2)
   double weight_t = 8.56;   // N, thrust scale in W (WEIGHT_T)
