@@ -207,11 +207,25 @@ std::vector<FirmwareDefine> FirmwareDefines(const SimConfig& cfg_in) {
                     "WLS input weights at hover (tilt and elevon entries scheduled by the table below)"));
   const double ipiv = PivotInertia(cfg);
   const auto& pp = c.pivot;
-  out.push_back(Def(kIndiPre + "PIVOT_GAIN_THETA", kIndiSec, kIndiPre, {Round15(ipiv * pp.k1 * pp.k2)}, false,
-                    "pivot pitch-error gain I' k1 k2, N m/rad"));
-  out.push_back(Def(kIndiPre + "PIVOT_GAIN_Q", kIndiSec, kIndiPre, {Round15(ipiv * (pp.k1 + pp.k2))}, false,
-                    "pivot pitch-rate gain I' (k1 + k2), N m s/rad"));
-  out.push_back(Def(kIndiPre + "PIVOT_GAIN_I", kIndiSec, kIndiPre, {0}, false, "pivot integral gain: not used"));
+  if (pp.gains == "firmware") {
+    // The airframe's own torque gains, written as given.
+    out.push_back(Def(kIndiPre + "PIVOT_GAIN_THETA", kIndiSec, kIndiPre, {pp.gain_theta}, false,
+                      "pivot pitch-error torque gain, N m/rad"));
+    out.push_back(Def(kIndiPre + "PIVOT_GAIN_Q", kIndiSec, kIndiPre, {pp.gain_q}, false,
+                      "pivot pitch-rate torque gain, N m s/rad"));
+    out.push_back(Def(kIndiPre + "PIVOT_GAIN_I", kIndiSec, kIndiPre, {pp.gain_i}, false,
+                      "pivot 'integral' gain (restarts every step: adds to GAIN_THETA), N m/rad"));
+  } else {
+    out.push_back(Def(kIndiPre + "PIVOT_GAIN_THETA", kIndiSec, kIndiPre, {Round15(ipiv * pp.k1 * pp.k2)}, false,
+                      "pivot pitch-error gain I' k1 k2, N m/rad"));
+    out.push_back(Def(kIndiPre + "PIVOT_GAIN_Q", kIndiSec, kIndiPre, {Round15(ipiv * (pp.k1 + pp.k2))}, false,
+                      "pivot pitch-rate gain I' (k1 + k2), N m s/rad"));
+    out.push_back(Def(kIndiPre + "PIVOT_GAIN_I", kIndiSec, kIndiPre, {0}, false,
+                      "pivot integral gain: 0 in the paper's law"));
+  }
+  if (pp.rate_cutoff > 0)
+    out.push_back(Def(kIndiPre + "TAKEOFF_CUTOFF_Q", kIndiSec, kIndiPre, {pp.rate_cutoff}, false,
+                      "first-order low pass on the pitch rate of the pivot law, Hz"));
   out.push_back(Def(kIndiPre + "L1", kIndiSec, kIndiPre, {pp.l1}, false, "tilt axis -> tail, m"));
   out.push_back(Def(kIndiPre + "L2", kIndiSec, kIndiPre, {pp.l2}, false, "CG -> tail, m"));
   out.push_back(Def(kIndiPre + "WEIGHT_T", kIndiSec, kIndiPre, {pp.weight_t}, false, "pivot thrust scale, N"));
@@ -821,6 +835,7 @@ class Importer {
     }
   }
   void Note(const std::string& s) { res_.notes.push_back(s); }
+  void ReadPivotGains();
   void ReadSchedule();
   void CheckActuators();
 
@@ -870,6 +885,81 @@ void Importer::CheckActuators() {
     if (*s != want)
       throw ConfigError(At(kIndiPre + "ACT_IS_SERVO") + ": define " + kIndiPre + "ACT_IS_SERVO: must be {1, 1, 0, 0, 1, 1} " +
                         "(actuators tilt_L, tilt_R, motor_R, motor_L, elevon_L, elevon_R)");
+  }
+}
+
+// PIVOT_GAIN_THETA, _Q, _I and TAKEOFF_CUTOFF_Q (after L2 and the model: I' needs them).
+void Importer::ReadPivotGains() {
+  auto& pp = res_.config.controller.pivot;
+  const std::string I = kIndiPre;
+  const std::string nt = I + "PIVOT_GAIN_THETA", nq = I + "PIVOT_GAIN_Q", ni = I + "PIVOT_GAIN_I";
+  auto gain = [&](const std::string& name) -> std::optional<double> {
+    auto v = Num(name);
+    if (v && !(*v >= 0 && *v <= kMaxPivotTorqueGain))
+      Fail(name, *v, "must be in [0, " + FormatNumber(kMaxPivotTorqueGain) + "] (N m per rad or rad/s)");
+    return v;
+  };
+  const auto gt = gain(nt), gq = gain(nq), gi = gain(ni);
+  if (gt && gq) {
+    double giv = 0;
+    if (gi) {
+      giv = *gi;
+    } else {
+      Note(ni + ": not in the file: taken as 0 (the firmware compiles in a fallback of 1.0 when it is absent; "
+           "define it)");
+    }
+    // Paper form when it reproduces the file's values (the export then writes them back unchanged):
+    // no integral gain and real roots k1 <= k2 of k1 k2 = GAIN_THETA / I', k1 + k2 = GAIN_Q / I'.
+    const double ipiv = PivotInertia(res_.config);
+    const double prod = *gt / ipiv, sum = *gq / ipiv;
+    const double disc = sum * sum - 4.0 * prod;
+    bool paper = false;
+    if (giv == 0 && prod > 0) {
+      const double r = std::sqrt(std::max(disc, 0.0));  // rounding may leave a critically damped pair at -0
+      const double k1 = Round15(0.5 * (sum - r)), k2 = Round15(0.5 * (sum + r));
+      if (k1 > 0 && Close(Round15(ipiv * k1 * k2), *gt) && Close(Round15(ipiv * (k1 + k2)), *gq)) {
+        pp.k1 = k1;
+        pp.k2 = k2;
+        paper = true;
+      }
+    }
+    if (paper) {
+      pp.gains = "paper";
+      res_.imported.insert(res_.imported.end(),
+                           {"controller.pivot.gains", "controller.pivot.k1", "controller.pivot.k2"});
+    } else {
+      if (!(*gt + giv > 0)) Fail(nt, *gt, "GAIN_THETA + GAIN_I must be > 0 (no pitch stiffness otherwise)");
+      pp.gains = "firmware";
+      pp.gain_theta = *gt;
+      pp.gain_q = *gq;
+      pp.gain_i = giv;
+      res_.imported.insert(res_.imported.end(), {"controller.pivot.gains", "controller.pivot.gain_theta",
+                                                 "controller.pivot.gain_q", "controller.pivot.gain_i"});
+      char buf[300];
+      if (giv != 0) {
+        std::snprintf(buf, sizeof buf, "%s = %s: pivot gains imported as given (controller.pivot.gains = \"firmware\")",
+                      ni.c_str(), FormatNumber(giv).c_str());
+      } else {
+        std::snprintf(buf, sizeof buf,
+                      "%s, %s: no real k1, k2 (zeta %.2f): pivot gains imported as given "
+                      "(controller.pivot.gains = \"firmware\")",
+                      nt.c_str(), nq.c_str(), prod > 0 ? sum / (2.0 * std::sqrt(prod)) : 0.0);
+      }
+      Note(buf);
+    }
+  } else if (gt || gq) {
+    throw ConfigError(d_.origin + ": defines " + nt + " and " + nq + ": both or neither must be given");
+  }
+  const std::string nc = I + "TAKEOFF_CUTOFF_Q";
+  if (auto fc = Num(nc)) {
+    const double rate = res_.config.controller.indi.rate;
+    if (!(*fc > 0 && *fc < 0.5 * rate))
+      Fail(nc, *fc, "must be in (0, " + FormatNumber(0.5 * rate) + ") Hz (0 < cutoff < PERIODIC_FREQUENCY / 2)");
+    pp.rate_cutoff = *fc;
+    res_.imported.push_back("controller.pivot.rate_cutoff");
+  } else if (gt) {
+    Note(nc + ": not in the file: controller.pivot.rate_cutoff kept (" + FormatNumber(pp.rate_cutoff) +
+         " Hz, 0: unfiltered); the firmware filters the pivot's pitch rate at a built-in 5 Hz when it is absent");
   }
 }
 
@@ -1044,35 +1134,7 @@ ImportResult Importer::Run() {
     res_.imported.push_back("controller.pivot.weight_tilt_deg");
   }
   Set(I + "WU_ALPHA", c.schedule.smoothing, "controller.schedule.smoothing");
-  {
-    auto gt = Num(I + "PIVOT_GAIN_THETA"), gq = Num(I + "PIVOT_GAIN_Q");
-    if (gt && gq) {
-      Positive(I + "PIVOT_GAIN_THETA", *gt);
-      Positive(I + "PIVOT_GAIN_Q", *gq);
-      const double ipiv = PivotInertia(res_.config);
-      const double prod = *gt / ipiv, sum = *gq / ipiv;  // k1 k2, k1 + k2
-      const double disc = sum * sum - 4.0 * prod;
-      if (disc >= 0) {
-        pp.k1 = Round15(0.5 * (sum - std::sqrt(disc)));
-        pp.k2 = Round15(0.5 * (sum + std::sqrt(disc)));
-      } else {
-        pp.k1 = pp.k2 = Round15(std::sqrt(prod));
-        char buf[400];
-        std::snprintf(buf, sizeof buf,
-                      "%sPIVOT_GAIN_THETA = %g, PIVOT_GAIN_Q = %g: underdamped (k1 k2 = %.4g, k1 + k2 = %.4g, "
-                      "zeta %.2f): no real k1, k2 of the Lyapunov law; imported as k1 = k2 = %.4g 1/s (same "
-                      "stiffness, critically damped), so PIVOT_GAIN_Q exports as %.4g",
-                      I.c_str(), *gt, *gq, prod, sum, sum / (2.0 * std::sqrt(prod)), pp.k1, ipiv * 2.0 * pp.k1);
-        Note(buf);
-      }
-      res_.imported.insert(res_.imported.end(), {"controller.pivot.k1", "controller.pivot.k2"});
-    } else if (gt || gq) {
-      throw ConfigError(d_.origin + ": defines " + I + "PIVOT_GAIN_THETA and " + I +
-                        "PIVOT_GAIN_Q: both or neither must be given");
-    }
-    if (auto gi = Num(I + "PIVOT_GAIN_I"); gi && *gi != 0)
-      Note(I + "PIVOT_GAIN_I = " + FormatNumber(*gi) + ": the pivot law has no integral term (ignored; exports as 0)");
-  }
+  ReadPivotGains();
   // Guidance
   auto& g = c.guidance;
   Set("GUIDANCE_INDI_POS_GAIN", g.pos_gain, "controller.guidance.pos_gain");

@@ -13,7 +13,9 @@
 
 #include "tiltsitter/control/schedule.h"
 #include "tiltsitter/model/config_io.h"
+#include "tiltsitter/model/wind.h"
 #include "tiltsitter/optim/paparazzi.h"
+#include "tiltsitter/sim/flight.h"
 
 namespace tiltsitter::paparazzi {
 namespace {
@@ -165,6 +167,60 @@ TEST(Paparazzi, RoundTripExportImportEqualsTheParameters) {
   }
 }
 
+// The pivot keys of a config and of its export-import round trip.
+void ExpectPivotRoundTrip(const SimConfig& p, const std::string& form) {
+  const auto back = ImportAirframe(ExportAirframeXml(p), "export.xml", SimConfig{});
+  const auto& a = p.controller.pivot;
+  const auto& b = back.config.controller.pivot;
+  EXPECT_EQ(b.gains, form);
+  if (form == "paper") {
+    EXPECT_TRUE(Near(a.k1, b.k1)) << a.k1 << " vs " << b.k1;
+    EXPECT_TRUE(Near(a.k2, b.k2)) << a.k2 << " vs " << b.k2;
+  } else {
+    EXPECT_EQ(a.gain_theta, b.gain_theta);
+    EXPECT_EQ(a.gain_q, b.gain_q);
+    EXPECT_EQ(a.gain_i, b.gain_i);
+  }
+  EXPECT_EQ(a.rate_cutoff, b.rate_cutoff);
+  // And the export of the imported parameters writes the same pivot defines.
+  auto da = DefineMap(p), db = DefineMap(back.config);
+  for (const char* n : {"STABILIZATION_INDI_PIVOT_GAIN_THETA", "STABILIZATION_INDI_PIVOT_GAIN_Q",
+                        "STABILIZATION_INDI_PIVOT_GAIN_I"})
+    EXPECT_TRUE(Near(da.at(n)[0], db.at(n)[0])) << n;
+  EXPECT_EQ(da.count("STABILIZATION_INDI_TAKEOFF_CUTOFF_Q"), db.count("STABILIZATION_INDI_TAKEOFF_CUTOFF_Q"));
+}
+
+TEST(Paparazzi, PivotGainsRoundTripInBothForms) {
+  SimConfig paper = TunedConfig();  // k1 = 2, k2 = 5
+  ExpectPivotRoundTrip(paper, "paper");
+  paper.controller.pivot.k1 = paper.controller.pivot.k2 = 4.5;  // critically damped: still the paper form
+  ExpectPivotRoundTrip(paper, "paper");
+  paper.controller.pivot.rate_cutoff = 12.5;
+  ExpectPivotRoundTrip(paper, "paper");
+  // Firmware form: underdamped, with an integral gain, filtered; and one with real roots but GAIN_I != 0.
+  SimConfig fw = TunedConfig();
+  fw.controller.pivot.gains = "firmware";
+  fw.controller.pivot.gain_theta = 0.6;
+  fw.controller.pivot.gain_q = 0.07;
+  fw.controller.pivot.gain_i = 0.2;
+  fw.controller.pivot.rate_cutoff = 8.0;
+  ExpectPivotRoundTrip(fw, "firmware");
+  fw.controller.pivot.gain_i = 0.0;  // underdamped without integral: still no (k1, k2)
+  ExpectPivotRoundTrip(fw, "firmware");
+  const double I = PivotInertia(fw);
+  fw.controller.pivot.gain_theta = I * 2.0 * 5.0;  // real roots, but an integral gain
+  fw.controller.pivot.gain_q = I * 7.0;
+  fw.controller.pivot.gain_i = 0.05;
+  ExpectPivotRoundTrip(fw, "firmware");
+  // Firmware-form gains that are a (k1, k2) pair import as the paper form (same law, see the
+  // control tests), with the roots.
+  fw.controller.pivot.gain_i = 0.0;
+  const auto back = ImportAirframe(ExportAirframeXml(fw), "export.xml", SimConfig{});
+  EXPECT_EQ(back.config.controller.pivot.gains, "paper");
+  EXPECT_TRUE(Near(back.config.controller.pivot.k1, 2.0));
+  EXPECT_TRUE(Near(back.config.controller.pivot.k2, 5.0));
+}
+
 TEST(Paparazzi, ImportsTheReferenceAirframeInSi) {
   SKIP_WITHOUT_REF();
   const auto r = ImportAirframe(ReadRef("example_airframe.xml"), "ref.xml", SimConfig{});
@@ -189,11 +245,18 @@ TEST(Paparazzi, ImportsTheReferenceAirframeInSi) {
   EXPECT_EQ(c.nav.descend_speed, 0.8);
   EXPECT_EQ(c.schedule.smoothing, 0.005);
   EXPECT_EQ(r.config.airframe.rotor.k3, 0.1486);
-  // The reference pivot gains are underdamped: reported, imported with the same stiffness.
-  bool noted = false;
-  for (const auto& n : r.notes) noted |= n.find("PIVOT_GAIN_Q") != std::string::npos && n.find("underdamped") != std::string::npos;
-  EXPECT_TRUE(noted);
-  EXPECT_TRUE(Near(PivotInertia(r.config) * c.pivot.k1 * c.pivot.k2, 0.77));
+  // The reference pivot gains (underdamped, and with PIVOT_GAIN_I) have no (k1, k2): they are
+  // imported exactly in the firmware form, with the firmware's pitch-rate filter.
+  EXPECT_EQ(c.pivot.gains, "firmware");
+  EXPECT_EQ(c.pivot.gain_theta, 0.77);
+  EXPECT_EQ(c.pivot.gain_q, 0.16);
+  EXPECT_EQ(c.pivot.gain_i, 0.14);
+  EXPECT_EQ(c.pivot.rate_cutoff, 5.0);
+  EXPECT_EQ(c.pivot.k1, SimConfig{}.controller.pivot.k1);  // the other form's values stay the base's
+  for (const auto& n : r.notes) {
+    EXPECT_EQ(n.find("ignored"), std::string::npos) << n;
+    EXPECT_EQ(n.find("underdamped"), std::string::npos) << n;
+  }
 }
 
 TEST(Paparazzi, ExportOfTheImportedReferenceReproducesItsSupportedDefines) {
@@ -226,6 +289,20 @@ TEST(Paparazzi, ExportOfTheImportedReferenceReproducesItsSupportedDefines) {
     ASSERT_EQ(d.at(name).size(), v.size()) << name;
     for (size_t i = 0; i < v.size(); ++i) EXPECT_TRUE(Near(d.at(name)[i], v[i])) << name << "[" << i << "] = " << d.at(name)[i];
   }
+  // The pivot gains and the rate filter are written back as they are in the file (no rounding at all).
+  for (const auto& [name, v] : std::map<std::string, double>{{"STABILIZATION_INDI_PIVOT_GAIN_THETA", 0.77},
+                                                             {"STABILIZATION_INDI_PIVOT_GAIN_Q", 0.16},
+                                                             {"STABILIZATION_INDI_PIVOT_GAIN_I", 0.14},
+                                                             {"STABILIZATION_INDI_TAKEOFF_CUTOFF_Q", 5.0}}) {
+    ASSERT_TRUE(d.count(name)) << name;
+    ASSERT_EQ(d.at(name).size(), 1u) << name;
+    EXPECT_EQ(d.at(name)[0], v) << name;
+  }
+  const std::string xml = ExportAirframeXml(r.config);
+  EXPECT_NE(xml.find("<define name=\"PIVOT_GAIN_THETA\" value=\"0.77\"/>"), std::string::npos);
+  EXPECT_NE(xml.find("<define name=\"PIVOT_GAIN_Q\" value=\"0.16\"/>"), std::string::npos);
+  EXPECT_NE(xml.find("<define name=\"PIVOT_GAIN_I\" value=\"0.14\"/>"), std::string::npos);
+  EXPECT_NE(xml.find("<define name=\"TAKEOFF_CUTOFF_Q\" value=\"5\"/>"), std::string::npos);
   // Elevon columns of G1 too.
   EXPECT_TRUE(Near(d.at("STABILIZATION_INDI_G1_PITCH")[4], -1.5));
   EXPECT_TRUE(Near(d.at("STABILIZATION_INDI_G1_PITCH")[5], 1.5));
@@ -241,9 +318,18 @@ TEST(Paparazzi, ExportedAndMergedFilesValidateAgainstTheDtd) {
   WriteFile(dir / "export.xml", ExportAirframeXml(TunedConfig()));
   const std::string cmd = "xmllint --noout --dtdvalid " + dtd.string() + " ";
   EXPECT_EQ(std::system((cmd + (dir / "export.xml").string()).c_str()), 0);
+  SimConfig fw = TunedConfig();  // firmware-form pivot gains and the rate filter define
+  fw.controller.pivot.gains = "firmware";
+  fw.controller.pivot.rate_cutoff = 6.0;
+  WriteFile(dir / "export_fw.xml", ExportAirframeXml(fw));
+  EXPECT_EQ(std::system((cmd + (dir / "export_fw.xml").string()).c_str()), 0);
   if (fs::exists(kRefDir / "example_airframe.xml")) {
-    WriteFile(dir / "merged.xml", MergeAirframe(ReadRef("example_airframe.xml"), "ref.xml", TunedConfig()).text);
+    const std::string ref = ReadRef("example_airframe.xml");
+    WriteFile(dir / "merged.xml", MergeAirframe(ref, "ref.xml", TunedConfig()).text);
     EXPECT_EQ(std::system((cmd + (dir / "merged.xml").string()).c_str()), 0);
+    const auto imported = ImportAirframe(ref, "ref.xml", SimConfig{}).config;
+    WriteFile(dir / "merged_ref.xml", MergeAirframe(ref, "ref.xml", imported).text);
+    EXPECT_EQ(std::system((cmd + (dir / "merged_ref.xml").string()).c_str()), 0);
   }
   fs::remove_all(dir);
 }
@@ -299,6 +385,52 @@ TEST(Paparazzi, MergeChangesOnlyValuesAndIsIdempotent) {
   EXPECT_EQ(i, o.size());
   EXPECT_GT(changed, 0u);
   EXPECT_GT(added, 0u);
+}
+
+TEST(Paparazzi, MergingTheUnmodifiedImportChangesOnlyDerivedG1RotorEntries) {
+  SKIP_WITHOUT_REF();
+  // import -> merge back without changes: no supported value changes; the pivot gains and the rate
+  // filter stay byte for byte. What does change are the G1 rotor columns, which the exporter derives
+  // from CTRL_EFF_CALC_* (import notes them; the elevon columns must stay).
+  const std::string ref = ReadRef("example_airframe.xml");
+  const auto imported = ImportAirframe(ref, "ref.xml", SimConfig{}).config;
+  const auto m = MergeAirframe(ref, "ref.xml", imported);
+  for (const char* line : {"<define name=\"PIVOT_GAIN_Q\" value=\"0.16\"/> <!--0.11 before -->",
+                           "<define name=\"PIVOT_GAIN_THETA\" value=\"0.77\"/><!--0.5 before -->",
+                           "<define name=\"PIVOT_GAIN_I\" value=\"0.14\"/>",
+                           "<define name=\"TAKEOFF_CUTOFF_Q\" value=\"5.0\"/>"}) {
+    EXPECT_NE(ref.find(line), std::string::npos) << line;
+    EXPECT_NE(m.text.find(line), std::string::npos) << line;
+  }
+  int value_changes = 0;
+  for (const auto& c : m.changes) {
+    if (c.find(": + ") != std::string::npos) continue;  // added define
+    ++value_changes;
+    EXPECT_NE(c.find("STABILIZATION_INDI_G1_"), std::string::npos) << c;
+  }
+  EXPECT_EQ(value_changes, 4);
+  const auto back = ImportAirframe(m.text, "merged.xml", SimConfig{}).config;
+  for (int row = 1; row <= 2; ++row)
+    for (int f : {4, 5}) EXPECT_TRUE(Near(FirmwareG1(back)[row][f], FirmwareG1(imported)[row][f]));
+}
+
+TEST(Paparazzi, ImportedReferenceAirframeFliesTheMission) {
+  SKIP_WITHOUT_REF();
+  // The acceptance flight: the reference airframe's values (pivot gains in the firmware form with its
+  // rate filter) fly the full-envelope mission in the simulator, in the paper's outdoor wind and calm.
+  const auto r = ImportAirframe(ReadRef("example_airframe.xml"), "ref.xml", SimConfig{});
+  ASSERT_EQ(r.config.controller.pivot.gains, "firmware");
+  for (const char* wind : {"paper_outdoor", "calm"}) {
+    SimConfig c = r.config;
+    c.wind = WindPreset(wind);
+    FlightOptions no_log;
+    no_log.log_rate = 0.0;
+    const auto f = RunFlight(c, MakeScenario("mission"), 0, no_log);
+    EXPECT_TRUE(f.summary.success) << wind << ": " << f.summary.failure;
+    EXPECT_GE(f.summary.handover_time, 0) << wind;
+    EXPECT_TRUE(f.summary.landed_at_rest) << wind;
+    for (bool b : f.summary.waypoint_reached) EXPECT_TRUE(b) << wind;
+  }
 }
 
 TEST(Paparazzi, CHeaderCompilesAndMatchesTheSimulatorBitwise) {
@@ -381,6 +513,17 @@ TEST(Paparazzi, BadAirframesGiveClearErrors) {
                     {"bad.xml:", "unknown actuator 'flap'"});
   ExpectImportError(replace("name=\"MASS\" value=\"0.4561\"", "name=\"MASS\" value=\"-1\""),
                     {"CTRL_EFF_CALC_MASS", "-1", "> 0"});
+  ExpectImportError(replace("name=\"PIVOT_GAIN_Q\" value=\"", "name=\"PIVOT_GAIN_Q\" value=\"-"),
+                    {"bad.xml:", "STABILIZATION_INDI_PIVOT_GAIN_Q", "must be in [0, 10]"});
+  ExpectImportError(replace("name=\"PIVOT_GAIN_I\" value=\"0\"", "name=\"PIVOT_GAIN_I\" value=\"abc\""),
+                    {"bad.xml:", "STABILIZATION_INDI_PIVOT_GAIN_I", "abc", "not a number"});
+  ExpectImportError(replace("name=\"PIVOT_GAIN_I\" value=\"0\"/>",
+                            "name=\"PIVOT_GAIN_I\" value=\"0\"/><define name=\"TAKEOFF_CUTOFF_Q\" value=\"400\"/>"),
+                    {"bad.xml:", "STABILIZATION_INDI_TAKEOFF_CUTOFF_Q", "400", "PERIODIC_FREQUENCY / 2"});
+  {
+    std::string s = replace("name=\"PIVOT_GAIN_THETA\" value=\"", "name=\"PIVOT_GAIN_THETA\" value=\"0\" x=\"");
+    ExpectImportError(s, {"bad.xml:", "STABILIZATION_INDI_PIVOT_GAIN_THETA", "GAIN_THETA + GAIN_I must be > 0"});
+  }
   // Line numbers: the value error names the define's line.
   const std::string bad = replace("name=\"REF_ERR_Q\" value=\"90\"", "name=\"REF_ERR_Q\" value=\"x\"");
   const size_t at = bad.find("name=\"REF_ERR_Q\"");

@@ -63,6 +63,16 @@ def test_export_default_and_tuned_validate(tmp_path):
     dtd_valid(out2)
 
 
+FIRMWARE_PIVOT = """
+[controller.pivot]
+gains = "firmware"
+gain_theta = 0.63
+gain_q = 0.11
+gain_i = 0.09
+rate_cutoff = 7.5
+"""
+
+
 def test_round_trip_through_files(tmp_path):
     p = tmp_path / "tuned.toml"
     p.write_text(TUNED)
@@ -76,6 +86,25 @@ def test_round_trip_through_files(tmp_path):
                 "controller.model.mass", "controller.indi.max_rate_q_deg", "controller.model.servo_tau"):
         assert b[key] == pytest.approx(a[key], rel=1e-12, abs=1e-15), key
     assert b["controller.schedule.tilt.shape"] == "smoothstep"
+    assert b["controller.pivot.gains"] == "paper"
+
+
+def test_round_trip_of_firmware_pivot_gains_is_exact(tmp_path):
+    p = tmp_path / "fw.toml"
+    p.write_text(FIRMWARE_PIVOT)
+    xml, back = tmp_path / "fw.xml", tmp_path / "back.toml"
+    assert run("export", str(p), "-o", str(xml)).returncode == 0
+    text = xml.read_text()
+    for line in ('<define name="PIVOT_GAIN_THETA" value="0.63"/>', '<define name="PIVOT_GAIN_Q" value="0.11"/>',
+                 '<define name="PIVOT_GAIN_I" value="0.09"/>', '<define name="TAKEOFF_CUTOFF_Q" value="7.5"/>'):
+        assert line in text, line
+    dtd_valid(xml)
+    r = run("import-airframe", str(xml), "-o", str(back))
+    assert r.returncode == 0, r.stderr
+    b = fields(back)
+    assert b["controller.pivot.gains"] == "firmware"
+    assert (b["controller.pivot.gain_theta"], b["controller.pivot.gain_q"], b["controller.pivot.gain_i"],
+            b["controller.pivot.rate_cutoff"]) == (0.63, 0.11, 0.09, 7.5)
 
 
 @needs_ref
@@ -83,8 +112,12 @@ def test_import_reference_gives_si_values(tmp_path):
     out = tmp_path / "ref.toml"
     r = run("import-airframe", str(REF_XML), "-o", str(out))
     assert r.returncode == 0, r.stderr
-    assert "underdamped" in r.stdout  # the reference pivot gains cannot be represented exactly
     f = fields(out)  # loadable by --params
+    # The reference pivot gains (underdamped, with PIVOT_GAIN_I) are kept exactly in the firmware form.
+    assert f["controller.pivot.gains"] == "firmware"
+    assert (f["controller.pivot.gain_theta"], f["controller.pivot.gain_q"], f["controller.pivot.gain_i"],
+            f["controller.pivot.rate_cutoff"]) == (0.77, 0.16, 0.14, 5.0)
+    assert "underdamped" not in r.stdout and "ignored" not in r.stdout
     assert f["controller.model.mass"] == 0.4561
     assert f["controller.indi.ref_err_q"] == 90
     assert f["controller.pivot.l1"] == 0.23
@@ -92,6 +125,30 @@ def test_import_reference_gives_si_values(tmp_path):
     assert f["controller.model.max_tilt_deg"] == pytest.approx(0.0001148 * 9600 * 180 / 3.141592653589793, rel=1e-12)
     assert f["controller.elevon_eff.pitch_hover"] == pytest.approx(1.5 / 1000 / 0.0001148, rel=1e-12)
     assert f["rotor.k1"] == 5e-8
+
+
+@needs_ref
+def test_export_of_imported_reference_reproduces_pivot_defines(tmp_path):
+    params, xml = tmp_path / "ref.toml", tmp_path / "ref_export.xml"
+    assert run("import-airframe", str(REF_XML), "-o", str(params)).returncode == 0
+    r = run("export", str(params), "-o", str(xml))
+    assert r.returncode == 0, r.stderr
+    text = xml.read_text()
+    for line in ('<define name="PIVOT_GAIN_THETA" value="0.77"/>', '<define name="PIVOT_GAIN_Q" value="0.16"/>',
+                 '<define name="PIVOT_GAIN_I" value="0.14"/>', '<define name="TAKEOFF_CUTOFF_Q" value="5"/>'):
+        assert line in text, line
+    dtd_valid(xml)
+    # Merged back unchanged, the pivot lines of the reference stay byte for byte.
+    merged = tmp_path / "merged.xml"
+    r = run("export", str(params), "--airframe", str(REF_XML), "-o", str(merged))
+    assert r.returncode == 0, r.stderr
+    assert "PIVOT_GAIN" not in r.stdout and "TAKEOFF_CUTOFF" not in r.stdout
+    ref_lines = [l for l in REF_XML.read_text().splitlines() if "PIVOT_GAIN" in l or "TAKEOFF_CUTOFF_Q" in l]
+    assert len(ref_lines) >= 4
+    merged_text = merged.read_text()
+    for l in ref_lines:
+        assert l in merged_text, l
+    dtd_valid(merged)
 
 
 @needs_ref

@@ -85,8 +85,9 @@ ActuatorVector HoverTrim(const SimConfig& cfg);
 std::array<std::array<double, 6>, 4> FirmwareG1(const SimConfig& cfg);
 
 // Pivot gain mapping: firmware du (a pitch torque increment, N m) =
-// GAIN_THETA (theta_d - theta) - GAIN_Q q; the core's law gives
-// GAIN_THETA = I' k1 k2, GAIN_Q = I' (k1 + k2), I' = Iyy + m l2^2.
+// (GAIN_THETA + GAIN_I) (theta_d - theta) - GAIN_Q q_filtered; the paper form
+// gives GAIN_THETA = I' k1 k2, GAIN_Q = I' (k1 + k2), GAIN_I = 0 with
+// I' = Iyy + m l2^2 (this function); the firmware form writes its gains as given.
 double PivotInertia(const SimConfig& cfg);
 
 }  // namespace tiltsitter::paparazzi
