@@ -162,7 +162,9 @@ std::vector<double> IdealPivot(const ControllerParams& p, double theta0) {
   std::vector<double> out;
   for (int k = 0; k < 2000; ++k) {
     const PivotOutput o = pc.Update(th, q, 0.0, 0.0);
-    auto f = [&](double th_) { return (l1 * o.thrust_total * std::sin(o.tilt) - m * kGravity * l2 * std::sin(-th_)) / I; };
+    auto f = [&](double th_) {
+      return (l1 * o.thrust_total * std::sin(o.tilt) - m * kGravity * l2 * std::sin(-th_)) / I;
+    };
     for (int j = 0; j < sub; ++j) {
       const double k1t = q, k1q = f(th);
       const double k2t = q + 0.5 * dt * k1q, k2q = f(th + 0.5 * dt * k1t);

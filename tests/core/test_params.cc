@@ -122,7 +122,8 @@ TEST(Params, PivotGainFormsAreValidated) {
   EXPECT_EQ(c.controller.pivot.gain_theta, 0.5);
   EXPECT_EQ(c.controller.pivot.rate_cutoff, 5.0);
   std::string e = LoadError("[controller.pivot]\ngains = \"lqr\"\n");
-  EXPECT_NE(e.find("test.toml:2: controller.pivot.gains = \"lqr\": must be one of paper firmware"), std::string::npos) << e;
+  EXPECT_NE(e.find("test.toml:2: controller.pivot.gains = \"lqr\": must be one of paper firmware"), std::string::npos)
+      << e;
   e = LoadError("[controller.pivot]\ngain_q = -0.5\n");
   EXPECT_NE(e.find("test.toml:2: controller.pivot.gain_q = -0.5: must be in [0, 10]"), std::string::npos) << e;
   e = LoadError("[controller.pivot]\ngain_theta = 12\n");

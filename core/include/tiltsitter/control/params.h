@@ -104,7 +104,7 @@ struct PivotParams {
   double k2 = 10.0;         // 1/s, auxiliary state decay rate
   double gain_theta = 0.77; // N m/rad, firmware form: pitch-error torque gain (PIVOT_GAIN_THETA)
   double gain_q = 0.16;     // N m s/rad, firmware form: pitch-rate torque gain (PIVOT_GAIN_Q)
-  double gain_i = 0.14;     // N m/rad, firmware form: PIVOT_GAIN_I (its integral restarts every step: a second pitch-error gain)
+  double gain_i = 0.14;     // N m/rad, firmware form: PIVOT_GAIN_I (restarts every step: a second pitch-error gain)
   double rate_cutoff = 0.0; // Hz, first-order low pass on q in the pivot law (TAKEOFF_CUTOFF_Q); 0: unfiltered gyro
   double l1 = 0.23;         // m, tilt axis -> tail (L1)
   double l2 = 0.16;         // m, CG -> tail (L2)
