@@ -47,6 +47,7 @@ def parse_args(argv=None):
     p.add_argument("--n-steps", type=int, default=256, help="rollout length per env")
     p.add_argument("--batch-size", type=int, default=1024)
     p.add_argument("--lr", type=float, default=3e-4)
+    p.add_argument("--gamma", type=float, default=0.99, help="discount per 10 ms env step")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--wind", default="calm")
     p.add_argument("--action-mode", default="rates", help="action mode (default rates: body rates + thrust)")
@@ -110,7 +111,7 @@ def main(argv=None):
 
     venv = gym.make_vec("tiltsitter/Hover-v0", num_envs=args.num_envs, vectorization_mode="vector_entry_point",
                         num_threads=args.num_threads, action_mode=args.action_mode, wind=args.wind)
-    env = VecNormalize(VecMonitor(SB3VecEnv(venv, seed=args.seed)), norm_obs=True, norm_reward=True, gamma=0.99)
+    env = VecNormalize(VecMonitor(SB3VecEnv(venv, seed=args.seed)), norm_obs=True, norm_reward=True, gamma=args.gamma)
 
     baseline = random_policy_return(args)
     print(f"random policy: mean episode return {baseline:.1f}", flush=True)
@@ -130,7 +131,7 @@ def main(argv=None):
             return not (args.max_minutes > 0 and time.time() - t0 > 60.0 * args.max_minutes)
 
     model = PPO("MlpPolicy", env, n_steps=args.n_steps, batch_size=args.batch_size, n_epochs=10,
-                learning_rate=args.lr, gamma=0.99, gae_lambda=0.95, clip_range=0.2, ent_coef=0.0,
+                learning_rate=args.lr, gamma=args.gamma, gae_lambda=0.95, clip_range=0.2, ent_coef=0.0,
                 policy_kwargs=dict(net_arch=[128, 128], activation_fn=torch.nn.Tanh), seed=args.seed,
                 device="cpu", verbose=0)
     t0 = time.time()
