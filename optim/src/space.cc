@@ -4,6 +4,10 @@
 #include <cmath>
 #include <charconv>
 #include <map>
+#include <sstream>
+#include <stdexcept>
+
+#include <toml++/toml.h>
 
 #include "tiltsitter/model/config_io.h"
 
@@ -156,6 +160,43 @@ SimConfig ApplyOverrides(const SimConfig& base, const std::vector<Override>& ove
   }
   Validate(c, origin);
   return c;
+}
+
+std::string ParameterFileToml(const std::string& base_toml, const std::string& base_path, const SimConfig& base,
+                              const std::vector<Override>& overrides, const std::string& header,
+                              const std::string& name) {
+  toml::table doc;
+  if (!base_toml.empty()) doc = toml::parse(base_toml, base_path);
+  for (const auto& [path, v] : overrides) {
+    toml::table* t = &doc;
+    size_t start = 0;
+    while (true) {
+      const size_t dot = path.find('.', start);
+      if (dot == std::string::npos) {
+        t->insert_or_assign(path.substr(start), v);
+        break;
+      }
+      const std::string part = path.substr(start, dot - start);
+      if (!t->get(part) || !t->get(part)->is_table()) t->insert_or_assign(part, toml::table{});
+      t = t->get(part)->as_table();
+      start = dot + 1;
+    }
+  }
+  std::ostringstream out;
+  std::istringstream h(header);
+  for (std::string line; std::getline(h, line);) out << "# " << line << "\n";
+  if (!header.empty()) out << "\n";
+  out << doc << "\n";
+  // The text must read back to exactly the configuration it stands for.
+  SimConfig check;
+  LoadToml(out.str(), name, check);
+  const SimConfig want = ApplyOverrides(base, overrides, name);
+  SimConfig a = check, b = want;
+  const auto fa = RealConfigFields(a), fb = RealConfigFields(b);
+  for (size_t i = 0; i < fa.size(); ++i)
+    if (fa[i].second != fb[i].second && !(std::isnan(fa[i].second) && std::isnan(fb[i].second)))
+      throw std::runtime_error(name + ": " + fa[i].first + " does not read back exactly");
+  return out.str();
 }
 
 }  // namespace tiltsitter::optim

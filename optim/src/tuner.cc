@@ -14,6 +14,7 @@
 #include <nlopt.hpp>
 #include <toml++/toml.h>
 
+#include "spec_reader.h"
 #include "tiltsitter/model/config_io.h"
 #include "tiltsitter/model/wind.h"
 
@@ -21,138 +22,12 @@ namespace tiltsitter::optim {
 
 namespace {
 
-struct AlgorithmInfo {
-  const char* name;
-  nlopt::algorithm alg;
-  bool constraints;  // accepts inequality constraints
-  bool local;        // usable as G_MLSL_LDS's local optimizer
-};
-
-constexpr AlgorithmInfo kAlgorithms[] = {
-    {"LN_BOBYQA", nlopt::LN_BOBYQA, false, true},     {"LN_SBPLX", nlopt::LN_SBPLX, false, true},
-    {"LN_COBYLA", nlopt::LN_COBYLA, true, true},      {"LN_NELDERMEAD", nlopt::LN_NELDERMEAD, false, true},
-    {"GN_DIRECT_L", nlopt::GN_DIRECT_L, false, false}, {"GN_CRS2_LM", nlopt::GN_CRS2_LM, false, false},
-    {"GN_ISRES", nlopt::GN_ISRES, true, false},       {"G_MLSL_LDS", nlopt::G_MLSL_LDS, false, false},
-};
-
-const AlgorithmInfo* FindAlgorithm(const std::string& name) {
-  for (const auto& a : kAlgorithms)
-    if (name == a.name) return &a;
-  return nullptr;
-}
-
-std::string Num(double v) {
-  char buf[64];
-  auto r = std::to_chars(buf, buf + sizeof buf, v);  // shortest round trip
-  return std::string(buf, r.ptr);
-}
-
-// Reads the sweep document, collecting every problem.
-class Reader {
- public:
-  explicit Reader(std::string origin) : origin_(std::move(origin)) {}
-  std::vector<std::string> errors;
-
-  void Error(const toml::node* n, const std::string& key, const std::string& msg) {
-    std::string where = origin_;
-    if (n && n->source().begin.line > 0) where += ":" + std::to_string(n->source().begin.line);
-    errors.push_back(where + ": " + key + msg);
-  }
-  static std::string Show(const toml::node& n) {
-    if (auto s = n.value<std::string>()) return " = \"" + *s + "\"";
-    if (n.is_integer()) return " = " + std::to_string(*n.value<std::int64_t>());
-    if (auto d = n.value<double>()) return " = " + Num(*d);
-    if (n.is_array()) return " = [...]";
-    if (n.is_table()) return " = {...}";
-    return "";
-  }
-  // Rejects keys of `t` outside `allowed`.
-  void Keys(const toml::table& t, const std::string& prefix, std::initializer_list<const char*> allowed) {
-    for (auto&& [k, v] : t) {
-      bool ok = false;
-      for (const char* a : allowed) ok = ok || k.str() == a;
-      if (!ok) {
-        std::string list;
-        for (const char* a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
-        Error(&v, prefix + std::string(k.str()), ": unknown key (allowed: " + list + ")");
-      }
-    }
-  }
-  bool Real(const toml::table& t, const std::string& prefix, const char* key, double& out, bool required = false) {
-    const toml::node* n = t.get(key);
-    if (!n) {
-      if (required) Error(&t, prefix + key, ": missing (a number is required)");
-      return false;
-    }
-    if (!(n->is_integer() || n->is_floating_point())) {
-      Error(n, prefix + key, Show(*n) + ": must be a number");
-      return false;
-    }
-    const double v = *n->value<double>();
-    if (!std::isfinite(v)) {
-      Error(n, prefix + key, Show(*n) + ": must be finite");
-      return false;
-    }
-    out = v;
-    return true;
-  }
-  bool Int(const toml::table& t, const std::string& prefix, const char* key, std::int64_t& out, std::int64_t lo,
-           std::int64_t hi) {
-    const toml::node* n = t.get(key);
-    if (!n) return false;
-    if (!n->is_integer() || *n->value<std::int64_t>() < lo || *n->value<std::int64_t>() > hi) {
-      Error(n, prefix + key, Show(*n) + ": must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-      return false;
-    }
-    out = *n->value<std::int64_t>();
-    return true;
-  }
-  bool Str(const toml::table& t, const std::string& prefix, const char* key, std::string& out, bool required = false) {
-    const toml::node* n = t.get(key);
-    if (!n) {
-      if (required) Error(&t, prefix + key, ": missing (a string is required)");
-      return false;
-    }
-    if (!n->is_string()) {
-      Error(n, prefix + key, Show(*n) + ": must be a string");
-      return false;
-    }
-    out = *n->value<std::string>();
-    return true;
-  }
-  void Seeds(const toml::table& t, const std::string& prefix, const char* key, std::vector<std::uint64_t>& out) {
-    const toml::node* n = t.get(key);
-    if (!n) {
-      Error(&t, prefix + key, ": missing (a non-empty array of seeds is required)");
-      return;
-    }
-    const toml::array* a = n->as_array();
-    if (!a || a->empty()) {
-      Error(n, prefix + key, Show(*n) + ": must be a non-empty array of integers >= 0");
-      return;
-    }
-    std::set<std::uint64_t> seen;
-    for (const auto& e : *a) {
-      if (!e.is_integer() || *e.value<std::int64_t>() < 0) {
-        Error(&e, prefix + key, Show(e) + ": seeds must be integers >= 0");
-        continue;
-      }
-      const auto s = static_cast<std::uint64_t>(*e.value<std::int64_t>());
-      if (!seen.insert(s).second) Error(&e, prefix + key, Show(e) + ": duplicate seed");
-      out.push_back(s);
-    }
-  }
-
- private:
-  std::string origin_;
-};
-
-std::string Choices(bool local_only = false) {
-  std::string s;
-  for (const auto& a : kAlgorithms)
-    if (!local_only || a.local) s += (s.empty() ? "" : ", ") + std::string(a.name);
-  return s;
-}
+using internal::AlgorithmChoices;
+using internal::AlgorithmInfo;
+using internal::FindAlgorithm;
+using internal::Num;
+using internal::Reader;
+using internal::ResultName;
 
 // splitmix64: the start points (independent of NLopt's generator).
 std::uint64_t SplitMix(std::uint64_t& s) {
@@ -162,25 +37,11 @@ std::uint64_t SplitMix(std::uint64_t& s) {
   return z ^ (z >> 31);
 }
 
-const char* ResultName(nlopt::result r) {
-  switch (r) {
-    case nlopt::SUCCESS: return "success";
-    case nlopt::STOPVAL_REACHED: return "stopval reached";
-    case nlopt::FTOL_REACHED: return "ftol reached";
-    case nlopt::XTOL_REACHED: return "xtol reached";
-    case nlopt::MAXEVAL_REACHED: return "maxeval reached";
-    case nlopt::MAXTIME_REACHED: return "maxtime reached";
-    case nlopt::ROUNDOFF_LIMITED: return "roundoff limited";
-    case nlopt::FORCED_STOP: return "forced stop";
-    default: return "failure";
-  }
-}
-
 }  // namespace
 
 std::vector<std::string> TunerAlgorithms() {
   std::vector<std::string> v;
-  for (const auto& a : kAlgorithms) v.emplace_back(a.name);
+  for (const auto& a : internal::Algorithms()) v.emplace_back(a.name);
   return v;
 }
 
@@ -190,12 +51,7 @@ bool AlgorithmTakesConstraints(const std::string& name) {
 }
 
 SweepSpec LoadSweep(const std::string& text, const std::string& origin) {
-  toml::table doc;
-  try {
-    doc = toml::parse(text, origin);
-  } catch (const toml::parse_error& e) {
-    throw ConfigError(origin + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
-  }
+  const toml::table doc = internal::ParseDocument(text, origin);
   Reader r(origin);
   SweepSpec s;
   s.origin = origin;
@@ -213,25 +69,14 @@ SweepSpec LoadSweep(const std::string& text, const std::string& origin) {
                     "failure_penalty", "tuning_seeds", "heldout_seeds"});
     r.Str(*sw, P, "name", s.name);
     r.Str(*sw, P, "description", s.description);
-    if (r.Str(*sw, P, "base", s.base_path) && !s.base_path.empty()) {
-      std::filesystem::path bp(s.base_path);
-      if (bp.is_relative()) bp = std::filesystem::path(origin).parent_path() / bp;
-      s.base_path = bp.string();
-      try {
-        s.base_toml = ReadTextFile(s.base_path);
-        LoadToml(s.base_toml, s.base_path, s.base);
-        Validate(s.base, s.base_path);
-      } catch (const ConfigError& e) {
-        r.Error(sw->get("base"), "sweep.base", " = \"" + s.base_path + "\": " + e.what());
-      }
-    }
+    internal::ReadBase(r, *sw, P, s.base_path, s.base_toml, s.base);
     if (r.Str(*sw, P, "algorithm", s.algorithm) && !FindAlgorithm(s.algorithm))
-      r.Error(sw->get("algorithm"), "sweep.algorithm", " = \"" + s.algorithm + "\": unknown (choices: " + Choices() + ")");
+      r.Error(sw->get("algorithm"), "sweep.algorithm", " = \"" + s.algorithm + "\": unknown (choices: " + AlgorithmChoices() + ")");
     if (r.Str(*sw, P, "local_algorithm", s.local_algorithm)) {
       const AlgorithmInfo* a = FindAlgorithm(s.local_algorithm);
       if (!a || !a->local)
         r.Error(sw->get("local_algorithm"), "sweep.local_algorithm",
-                " = \"" + s.local_algorithm + "\": unknown local algorithm (choices: " + Choices(true) + ")");
+                " = \"" + s.local_algorithm + "\": unknown local algorithm (choices: " + AlgorithmChoices(true) + ")");
       else if (s.algorithm != "G_MLSL_LDS")
         r.Error(sw->get("local_algorithm"), "sweep.local_algorithm",
                 " = \"" + s.local_algorithm + "\": only used by algorithm = \"G_MLSL_LDS\"");
@@ -269,85 +114,8 @@ SweepSpec LoadSweep(const std::string& text, const std::string& origin) {
   }
 
   // [params.NAME]
-  std::map<std::string, double> fields;
-  {
-    SimConfig c = s.base;
-    for (const auto& [p, v] : RealConfigFields(c)) fields[p] = v;
-  }
-  std::vector<Parameter> params;
+  s.space = internal::ReadParams(r, doc, s.base);
   const toml::table* pt = doc["params"].as_table();
-  if (!pt || pt->empty()) {
-    r.Error(doc.get("params"), "[params]", ": missing or empty (at least one [params.NAME] table with path, lower, upper)");
-  } else {
-    std::set<std::string> paths;
-    for (auto&& [k, v] : *pt) {
-      const std::string P = "params." + std::string(k.str()) + ".";
-      const toml::table* t = v.as_table();
-      if (!t) {
-        r.Error(&v, "params." + std::string(k.str()), ": must be a table (path, lower, upper, scale, initial)");
-        continue;
-      }
-      r.Keys(*t, P, {"path", "lower", "upper", "scale", "initial"});
-      Parameter p;
-      p.name = std::string(k.str());
-      bool ok = r.Str(*t, P, "path", p.path, true);
-      if (ok && !fields.count(p.path)) {
-        r.Error(t->get("path"), P + "path", " = \"" + p.path + "\": not a real-valued config path "
-                "(see `tiltsitter airframe`; e.g. controller.pivot.k1, controller.indi.ref_err_q)");
-        ok = false;
-      }
-      if (ok && !paths.insert(p.path).second) {
-        r.Error(t->get("path"), P + "path", " = \"" + p.path + "\": tuned by two parameters");
-        ok = false;
-      }
-      ok = r.Real(*t, P, "lower", p.lower, true) & ok;
-      ok = r.Real(*t, P, "upper", p.upper, true) & ok;
-      std::string scale = "lin";
-      if (r.Str(*t, P, "scale", scale)) {
-        if (scale != "lin" && scale != "log") {
-          r.Error(t->get("scale"), P + "scale", " = \"" + scale + "\": must be \"lin\" or \"log\"");
-          ok = false;
-        }
-      }
-      p.scale = scale == "log" ? Scale::kLog : Scale::kLinear;
-      if (ok && !(p.lower < p.upper)) {
-        r.Error(t->get("lower"), P + "lower", " = " + Num(p.lower) + ": must be < upper = " + Num(p.upper));
-        ok = false;
-      }
-      if (ok && p.scale == Scale::kLog && !(p.lower > 0)) {
-        r.Error(t->get("lower"), P + "lower", " = " + Num(p.lower) + ": must be > 0 for scale = \"log\"");
-        ok = false;
-      }
-      if (!ok) continue;
-      if (r.Real(*t, P, "initial", p.initial)) {
-        if (p.initial < p.lower || p.initial > p.upper) {
-          r.Error(t->get("initial"), P + "initial",
-                  " = " + Num(p.initial) + ": must be in [lower, upper] = [" + Num(p.lower) + ", " + Num(p.upper) + "]");
-          continue;
-        }
-      } else {
-        p.initial = fields[p.path];
-        if (p.initial < p.lower || p.initial > p.upper) {
-          r.Error(t, P + "lower", " = " + Num(p.lower) + ", upper = " + Num(p.upper) + ": the base value " + p.path +
-                  " = " + Num(p.initial) + " is outside the bounds (widen them or set initial)");
-          continue;
-        }
-      }
-      // Each bound must itself be a valid value of the field.
-      for (double b : {p.lower, p.upper}) {
-        try {
-          ApplyOverrides(s.base, {{p.path, b}}, origin);
-        } catch (const ConfigError& e) {
-          std::string what = e.what();
-          const size_t c = what.find(": ");
-          r.Error(t, P + (b == p.lower ? "lower" : "upper"),
-                  " = " + Num(b) + ": invalid value of " + p.path + " (" + (c == std::string::npos ? what : what.substr(c + 2)) + ")");
-        }
-      }
-      params.push_back(p);
-    }
-  }
-  s.space = ParameterSpace(params);
 
   // [scenarios.NAME]
   const toml::table* st = doc["scenarios"].as_table();
@@ -463,11 +231,7 @@ SweepSpec LoadSweep(const std::string& text, const std::string& origin) {
   if (s.algorithm == "LN_BOBYQA" && pt && pt->size() == 1)
     r.Error(sw ? sw->get("algorithm") : nullptr, "sweep.algorithm",
             " = \"LN_BOBYQA\": needs at least 2 parameters (use LN_SBPLX or LN_COBYLA for one)");
-  if (!r.errors.empty()) {
-    std::string msg;
-    for (const auto& e : r.errors) msg += (msg.empty() ? "" : "\n") + e;
-    throw ConfigError(msg);
-  }
+  r.ThrowIfErrors();
   return s;
 }
 
@@ -702,38 +466,7 @@ Tuner::Comparison Tuner::HeldOut(const std::vector<double>& x) {
 namespace tiltsitter::optim {
 
 std::string TunedToml(const SweepSpec& spec, const std::vector<double>& x, const std::string& header) {
-  toml::table doc;
-  if (!spec.base_toml.empty()) doc = toml::parse(spec.base_toml, spec.base_path);
-  for (const auto& [path, v] : spec.space.Overrides(x)) {
-    toml::table* t = &doc;
-    size_t start = 0;
-    while (true) {
-      const size_t dot = path.find('.', start);
-      if (dot == std::string::npos) {
-        t->insert_or_assign(path.substr(start), v);
-        break;
-      }
-      const std::string part = path.substr(start, dot - start);
-      if (!t->get(part) || !t->get(part)->is_table()) t->insert_or_assign(part, toml::table{});
-      t = t->get(part)->as_table();
-      start = dot + 1;
-    }
-  }
-  std::ostringstream out;
-  std::istringstream h(header);
-  for (std::string line; std::getline(h, line);) out << "# " << line << "\n";
-  if (!header.empty()) out << "\n";
-  out << doc << "\n";
-  // The text must read back to exactly the tuned configuration.
-  SimConfig check;
-  LoadToml(out.str(), "best.toml", check);
-  const SimConfig want = ApplyOverrides(spec.base, spec.space.Overrides(x), "best.toml");
-  SimConfig a = check, b = want;
-  const auto fa = RealConfigFields(a), fb = RealConfigFields(b);
-  for (size_t i = 0; i < fa.size(); ++i)
-    if (fa[i].second != fb[i].second && !(std::isnan(fa[i].second) && std::isnan(fb[i].second)))
-      throw std::runtime_error("TunedToml: " + fa[i].first + " does not read back exactly");
-  return out.str();
+  return ParameterFileToml(spec.base_toml, spec.base_path, spec.base, spec.space.Overrides(x), header, "best.toml");
 }
 
 }  // namespace tiltsitter::optim

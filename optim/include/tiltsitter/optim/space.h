@@ -55,4 +55,12 @@ std::vector<Override> RealConfigFields(SimConfig& config);
 SimConfig ApplyOverrides(const SimConfig& base, const std::vector<Override>& overrides,
                          const std::string& origin);
 
+// A parameter file: the base file's text (may be empty) with `overrides` (file
+// units) set, `header` as comment lines at the top; loadable by `fly --params`.
+// Checked to read back to exactly ApplyOverrides(base, overrides) (`name`
+// names the file in messages).
+std::string ParameterFileToml(const std::string& base_toml, const std::string& base_path, const SimConfig& base,
+                              const std::vector<Override>& overrides, const std::string& header,
+                              const std::string& name);
+
 }  // namespace tiltsitter::optim
