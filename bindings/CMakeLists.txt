@@ -1,5 +1,5 @@
 find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
 find_package(pybind11 CONFIG REQUIRED)
-pybind11_add_module(_core MODULE module.cc envs.cc export.cc flight.cc tune.cc)
+pybind11_add_module(_core MODULE module.cc calibrate.cc envs.cc export.cc flight.cc tune.cc)
 target_link_libraries(_core PRIVATE tiltsitter::core tiltsitter::envs tiltsitter::optim)
 install(TARGETS _core LIBRARY DESTINATION tiltsitter)

@@ -43,6 +43,7 @@ void BindEnvs(pybind11::module_& m);  // envs.cc
 void BindExport(pybind11::module_& m);  // export.cc
 void BindFlight(pybind11::module_& m);  // flight.cc
 void BindTune(pybind11::module_& m);  // tune.cc
+void BindCalibrate(pybind11::module_& m);  // calibrate.cc
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "tiltsitter C++ engine: plant, force model and identification tools";
@@ -167,4 +168,5 @@ PYBIND11_MODULE(_core, m) {
   BindExport(m);
   BindFlight(m);
   BindTune(m);
+  BindCalibrate(m);
 }

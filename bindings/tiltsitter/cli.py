@@ -302,6 +302,8 @@ def build_parser():
     add_export_parsers(sub)
     from .tune import add_parser as add_tune_parser  # tune
     add_tune_parser(sub)
+    from .calibrate import add_parser as add_calibrate_parser  # calibrate
+    add_calibrate_parser(sub)
     from .reproduce import add_parser as add_reproduce_parser  # reproduce
     add_reproduce_parser(sub)
     return p

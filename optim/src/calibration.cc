@@ -153,16 +153,27 @@ CalibrationSpec LoadCalibration(const std::string& text, const std::string& orig
       r.Error(fn, "fit", Reader::Show(*fn) + ": must be a table (base, algorithm, maxeval, xtol, seed)");
     }
   }
+  if (!overrides.base.empty()) {
+    s.base_path = overrides.base;
+    s.base = SimConfig{};
+    try {
+      s.base_toml = ReadTextFile(s.base_path);
+      LoadToml(s.base_toml, s.base_path, s.base);
+      Validate(s.base, s.base_path);
+    } catch (const ConfigError& e) {
+      r.errors.push_back("command line: --params = \"" + s.base_path + "\": " + e.what());
+    }
+  }
   if (!overrides.algorithm.empty()) {
     s.algorithm = overrides.algorithm;
     if (!FindAlgorithm(s.algorithm))
       r.errors.push_back("command line: --algorithm = \"" + s.algorithm + "\": unknown (choices: " + AlgorithmChoices() + ")");
   }
-  if (overrides.maxeval != 0) {
-    if (overrides.maxeval < 1 || overrides.maxeval > 1000000)
-      r.errors.push_back("command line: --maxeval = " + std::to_string(overrides.maxeval) + ": must be in [1, 1000000]");
+  if (overrides.maxeval) {
+    if (*overrides.maxeval < 1 || *overrides.maxeval > 1000000)
+      r.errors.push_back("command line: --maxeval = " + std::to_string(*overrides.maxeval) + ": must be in [1, 1000000]");
     else
-      s.maxeval = overrides.maxeval;
+      s.maxeval = *overrides.maxeval;
   }
 
   s.space = internal::ReadParams(r, doc, s.base);

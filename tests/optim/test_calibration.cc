@@ -97,9 +97,19 @@ TEST(Calibration, LoadsTheTinyFile) {
   EXPECT_EQ(s.targets[1].weight, 2.0);
   EXPECT_EQ(s.targets[0].weight, 1.0);
   EXPECT_EQ(s.maxeval, 50);
-  const CalibrationSpec o = LoadCalibration(Tiny(), "tiny.toml", {"LN_SBPLX", 7});
+  const CalibrationSpec o = LoadCalibration(Tiny(), "tiny.toml", {"LN_SBPLX", 7, ""});
   EXPECT_EQ(o.algorithm, "LN_SBPLX");
   EXPECT_EQ(o.maxeval, 7);
+  // A base file (--params): its values are the start and are kept in fitted.toml.
+  const std::string base = testing::TempDir() + "/calibration_base.toml";
+  WriteFileAtomic(base, "[aero]\nflap_efficiency = 0.8\n\n[controller]\nvariant = \"e\"\n");
+  const CalibrationSpec b = LoadCalibration(Tiny(), "tiny.toml", {"", std::nullopt, base});
+  EXPECT_EQ(b.space.params()[0].initial, 0.8);
+  EXPECT_EQ(b.base_path, base);
+  SimConfig back;
+  LoadToml(FittedToml(b, {0.6, 0.5}, ""), "fitted.toml", back);
+  EXPECT_EQ(back.airframe.aero.flap_efficiency, 0.6);
+  EXPECT_EQ(back.controller.variant, "e");
 }
 
 TEST(Calibration, BadFilesNameFileLineKeyValueAndRule) {
@@ -124,8 +134,10 @@ TEST(Calibration, BadFilesNameFileLineKeyValueAndRule) {
   ExpectError(no_targets + "targets = []\n", {"bad.toml:12:", "[[targets]]", "missing or empty"});
   ExpectError(Replace(Tiny(), "\"LN_BOBYQA\"", "\"LN_FOO\""),
               {"bad.toml:2:", "fit.algorithm", "LN_FOO", "unknown (choices:", "GN_DIRECT_L"});
-  ExpectError(Tiny(), {"command line", "--algorithm", "GD_STOGO", "unknown"}, {"GD_STOGO", 0});
-  ExpectError(Tiny(), {"command line", "--maxeval = -4", "must be in [1, 1000000]"}, {"", -4});
+  ExpectError(Tiny(), {"command line", "--algorithm", "GD_STOGO", "unknown"}, {"GD_STOGO", std::nullopt, ""});
+  ExpectError(Tiny(), {"command line", "--maxeval = -4", "must be in [1, 1000000]"}, {"", -4, ""});
+  ExpectError(Tiny(), {"command line", "--maxeval = 0", "must be in [1, 1000000]"}, {"", 0, ""});
+  ExpectError(Tiny(), {"command line", "--params = \"no_such_base.toml\"", "no_such_base.toml"}, {"", std::nullopt, "no_such_base.toml"});
   ExpectError(Replace(Tiny(), "maxeval = 50", "maxeval = 0"), {"bad.toml:3:", "fit.maxeval", "= 0", "integer in [1,"});
   ExpectError(Replace(Tiny(), "maxeval = 50", "xtol = 2.0"), {"fit.xtol", "= 2", "[0, 1)"});
   ExpectError(Replace(Tiny(), "[fit]", "[fitt]"), {"fitt", "unknown key"});

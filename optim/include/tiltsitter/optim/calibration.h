@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -38,10 +39,11 @@ struct CalibrationSpec {
   std::uint64_t seed = 0;                // NLopt's generator (GN_CRS2_LM, GN_ISRES, G_MLSL_LDS)
 };
 
-// Settings given on the command line; empty / 0: the file's (or the default).
+// Settings given on the command line; empty: the file's (or the default).
 struct CalibrationOverrides {
-  std::string algorithm;  // --algorithm
-  int maxeval = 0;        // --maxeval
+  std::string algorithm;           // --algorithm
+  std::optional<int> maxeval;      // --maxeval
+  std::string base;       // --params: base parameter file (replaces [fit] base)
 };
 
 // Parses and validates a targets file. `origin` names the file in messages
