@@ -324,15 +324,7 @@ CalibrationResult Calibrate(const CalibrationSpec& spec) {
   res.initial_model = ModelAt(spec, res.initial_x);
   res.initial_cost = CostOf(spec, res.initial_model);
   std::vector<double> u = spec.space.ToUnit(res.initial_x);
-  double f = 0;
-  nlopt::result r = nlopt::FAILURE;
-  try {
-    r = opt.optimize(u, f);
-  } catch (const nlopt::forced_stop&) {
-    r = nlopt::FORCED_STOP;
-  } catch (const nlopt::roundoff_limited&) {
-    r = nlopt::ROUNDOFF_LIMITED;
-  }
+  const nlopt::result r = internal::Optimize(opt, u);
   if (d.error) std::rethrow_exception(d.error);
   res.stop_reason = internal::ResultName(d.budget_spent ? nlopt::MAXEVAL_REACHED : r);
   res.evaluations = d.evaluations;

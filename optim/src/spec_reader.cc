@@ -47,6 +47,17 @@ const char* ResultName(nlopt::result r) {
   }
 }
 
+nlopt::result Optimize(nlopt::opt& opt, std::vector<double>& u) {
+  double f = 0;
+  try {
+    return opt.optimize(u, f);
+  } catch (const nlopt::forced_stop&) {
+    return nlopt::FORCED_STOP;
+  } catch (const nlopt::roundoff_limited&) {
+    return nlopt::ROUNDOFF_LIMITED;
+  }
+}
+
 std::string Num(double v) {
   char buf[64];
   auto r = std::to_chars(buf, buf + sizeof buf, v);  // shortest round trip
@@ -55,7 +66,7 @@ std::string Num(double v) {
 
 void Reader::Error(const toml::node* n, const std::string& key, const std::string& msg) {
   std::string where = origin_;
-  if (n && n->source().begin.line > 0) where += ":" + std::to_string(n->source().begin.line);
+  if (n && n->source().begin.line > 0) where.append(":").append(std::to_string(n->source().begin.line));
   errors.push_back(where + ": " + key + msg);
 }
 

@@ -30,6 +30,9 @@ const std::vector<AlgorithmInfo>& Algorithms();
 std::string AlgorithmChoices(bool local_only = false);
 // NLopt result code -> text.
 const char* ResultName(nlopt::result r);
+// opt.optimize from u (unit cube; the best point on return); a forced stop or
+// a roundoff limit is returned as its result code instead of thrown.
+nlopt::result Optimize(nlopt::opt& opt, std::vector<double>& u);
 // Shortest text that reads back to v.
 std::string Num(double v);
 

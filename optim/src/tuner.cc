@@ -409,15 +409,7 @@ TuneResult Tuner::Run(const std::vector<EvalRecord>& history, const std::functio
     for (size_t i = 0; i < spec_.constraints.size(); ++i) cdata.push_back({&d, static_cast<int>(i)});
     for (auto& c : cdata) opt.add_inequality_constraint(ConstraintFn, &c, 0.0);
     std::vector<double> u = spec_.space.ToUnit(StartPoint(s));
-    double f = 0;
-    nlopt::result r = nlopt::FAILURE;
-    try {
-      r = opt.optimize(u, f);
-    } catch (const nlopt::forced_stop&) {
-      r = nlopt::FORCED_STOP;
-    } catch (const nlopt::roundoff_limited&) {
-      r = nlopt::ROUNDOFF_LIMITED;
-    }
+    const nlopt::result r = internal::Optimize(opt, u);
     if (d.error) std::rethrow_exception(d.error);
     res.stop_reasons.push_back(ResultName(r));
   }
