@@ -574,6 +574,25 @@ MergeResult MergeAirframe(const std::string& xml, const std::string& origin, con
   d.text = xml;
   d.origin = origin;
   Parse(d);
+  // What the document itself means: its own import (on top of cfg for what it
+  // does not define), exported. A define whose value is the same for cfg as for
+  // that meaning is not changed by cfg, so its text stays as it is, also where
+  // the file's number is not what the exporter would write (G1 rotor entries
+  // and WLS_WU tilt/elevon entries are derived; the file's may be flight-tuned).
+  // A document that does not import (not this aircraft's) gets every value.
+  std::vector<FirmwareDefine> meant;
+  try {
+    meant = FirmwareDefines(ImportAirframe(xml, origin, cfg).config);
+  } catch (const ConfigError&) {
+    meant.clear();
+  }
+  auto unchanged = [&](const FirmwareDefine& def) {
+    for (const auto& m : meant) {
+      if (m.name != def.name || m.configure != def.configure) continue;
+      return m.values == def.values && m.text == def.text && m.unit == def.unit;
+    }
+    return false;
+  };
   const std::string& t = d.text;
   const auto found = CollectValues(d);
 
@@ -591,6 +610,7 @@ MergeResult MergeAirframe(const std::string& xml, const std::string& origin, con
       const bool is_conf = std::string(f.node.name()) == "configure";
       if (f.full != def.name || is_conf != def.configure) continue;
       any = true;
+      if (unchanged(def)) continue;
       const std::string where = d.Where(f.node);
       // Value text in the unit of the existing element.
       FirmwareDefine w = def;

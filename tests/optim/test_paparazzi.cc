@@ -387,31 +387,50 @@ TEST(Paparazzi, MergeChangesOnlyValuesAndIsIdempotent) {
   EXPECT_GT(added, 0u);
 }
 
-TEST(Paparazzi, MergingTheUnmodifiedImportChangesOnlyDerivedG1RotorEntries) {
+TEST(Paparazzi, MergingTheUnmodifiedImportChangesNoExistingValue) {
   SKIP_WITHOUT_REF();
-  // import -> merge back without changes: no supported value changes; the pivot gains and the rate
-  // filter stay byte for byte. What does change are the G1 rotor columns, which the exporter derives
-  // from CTRL_EFF_CALC_* (import notes them; the elevon columns must stay).
+  // import -> merge back without changes: no existing define changes, also not the G1 rotor entries
+  // the exporter derives from CTRL_EFF_CALC_* (the file's are flight-tuned) or the derived WLS_WU
+  // entries; only missing defines are added. Every original line survives, in order.
   const std::string ref = ReadRef("example_airframe.xml");
   const auto imported = ImportAirframe(ref, "ref.xml", SimConfig{}).config;
   const auto m = MergeAirframe(ref, "ref.xml", imported);
-  for (const char* line : {"<define name=\"PIVOT_GAIN_Q\" value=\"0.16\"/> <!--0.11 before -->",
-                           "<define name=\"PIVOT_GAIN_THETA\" value=\"0.77\"/><!--0.5 before -->",
-                           "<define name=\"PIVOT_GAIN_I\" value=\"0.14\"/>",
-                           "<define name=\"TAKEOFF_CUTOFF_Q\" value=\"5.0\"/>"}) {
-    EXPECT_NE(ref.find(line), std::string::npos) << line;
-    EXPECT_NE(m.text.find(line), std::string::npos) << line;
-  }
-  int value_changes = 0;
+  int added = 0;
   for (const auto& c : m.changes) {
-    if (c.find(": + ") != std::string::npos) continue;  // added define
-    ++value_changes;
-    EXPECT_NE(c.find("STABILIZATION_INDI_G1_"), std::string::npos) << c;
+    if (c.find(": + ") != std::string::npos || c.find("not added") != std::string::npos) {
+      ++added;
+      continue;
+    }
+    ADD_FAILURE() << "changed: " << c;
   }
-  EXPECT_EQ(value_changes, 4);
-  const auto back = ImportAirframe(m.text, "merged.xml", SimConfig{}).config;
-  for (int row = 1; row <= 2; ++row)
-    for (int f : {4, 5}) EXPECT_TRUE(Near(FirmwareG1(back)[row][f], FirmwareG1(imported)[row][f]));
+  EXPECT_GT(added, 0);
+  std::istringstream orig(ref), merged(m.text);
+  std::string want, got;
+  int lines = 0;
+  while (std::getline(orig, want)) {
+    ++lines;
+    bool found = false;
+    while (std::getline(merged, got)) {
+      if (got == want) {
+        found = true;
+        break;
+      }
+    }
+    ASSERT_TRUE(found) << "original line " << lines << " missing or out of order: " << want;
+  }
+  // With one tuned value, exactly that define changes, in place.
+  SimConfig tuned = imported;
+  tuned.controller.indi.ref_err_q *= 1.5;
+  const auto m2 = MergeAirframe(ref, "ref.xml", tuned);
+  int value_changes = 0;
+  for (const auto& c : m2.changes) {
+    if (c.find(": + ") != std::string::npos || c.find("not added") != std::string::npos) continue;
+    ++value_changes;
+    EXPECT_NE(c.find("STABILIZATION_INDI_REF_ERR_Q: 90 -> 135"), std::string::npos) << c;
+  }
+  EXPECT_EQ(value_changes, 1);
+  EXPECT_NEAR(ImportAirframe(m2.text, "merged.xml", SimConfig{}).config.controller.indi.ref_err_q,
+              tuned.controller.indi.ref_err_q, 1e-12 * tuned.controller.indi.ref_err_q);
 }
 
 TEST(Paparazzi, ImportedReferenceAirframeFliesTheMission) {
