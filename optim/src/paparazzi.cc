@@ -7,10 +7,12 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <map>
 #include <optional>
 #include <set>
 #include <sstream>
+#include <string_view>
 
 #include "tiltsitter/control/effectiveness.h"
 #include "tiltsitter/control/schedule.h"
@@ -401,15 +403,34 @@ namespace {
 struct Doc {
   std::string text, origin;
   pugi::xml_document doc;
-  int Line(size_t off) const { return 1 + static_cast<int>(std::count(text.begin(), text.begin() + off, '\n')); }
+  std::vector<size_t> newlines;  // offsets of the '\n' of `text` (set by Parse)
+  int Line(size_t off) const {
+    return 1 + static_cast<int>(std::lower_bound(newlines.begin(), newlines.end(), off) - newlines.begin());
+  }
   std::string Where(const pugi::xml_node& n) const { return origin + ":" + std::to_string(Line(n.offset_debug())); }
 };
 
 void Parse(Doc& d) {
+  d.newlines.clear();
+  for (size_t p = d.text.find('\n'); p != std::string::npos; p = d.text.find('\n', p + 1)) d.newlines.push_back(p);
   const auto r = d.doc.load_buffer(d.text.data(), d.text.size(), pugi::parse_default, pugi::encoding_utf8);
   if (!r) {
     const size_t off = std::min<size_t>(static_cast<size_t>(std::max<ptrdiff_t>(r.offset, 0)), d.text.size());
     throw ConfigError(d.origin + ":" + std::to_string(d.Line(off)) + ": malformed XML: " + r.description());
+  }
+  // pugixml accepts an attribute given twice; XML does not (and which one counts would be ambiguous).
+  std::vector<pugi::xml_node> stack = {d.doc};
+  while (!stack.empty()) {
+    const pugi::xml_node n = stack.back();
+    stack.pop_back();
+    std::vector<std::string_view> names;
+    for (pugi::xml_attribute a = n.first_attribute(); a; a = a.next_attribute()) names.emplace_back(a.name());
+    std::sort(names.begin(), names.end());
+    if (auto twice = std::adjacent_find(names.begin(), names.end()); twice != names.end())
+      throw ConfigError(d.Where(n) + ": malformed XML: attribute " + std::string(*twice) + " given twice in <" +
+                        n.name() + ">");
+    for (pugi::xml_node c = n.first_child(); c; c = c.next_sibling())
+      if (c.type() == pugi::node_element) stack.push_back(c);
   }
   if (!d.doc.child("airframe")) throw ConfigError(d.origin + ": not an airframe file (no <airframe> root element)");
 }
@@ -419,21 +440,31 @@ struct Attr {
 };
 struct StartTag {
   std::map<std::string, Attr> attrs;
-  size_t end = 0;  // one past '>'
+  size_t end = std::string::npos;  // one past '>' (npos: not a complete start tag)
   bool self_closing = false;
 };
 
+bool IsXmlSpace(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; }
+
+// One past the first `s` at or after `from`, npos if there is none.
+size_t After(const std::string& t, size_t from, std::string_view s) {
+  const size_t p = t.find(s, from);
+  return p == std::string::npos ? p : p + s.size();
+}
+
 // Scans the raw start tag of an element whose name begins at `off` (as reported
 // by the parser, which has already checked that the document is well formed).
+// end is npos if the text there is not a complete start tag.
 StartTag ScanStartTag(const std::string& t, size_t off) {
   StartTag st;
   size_t p = off;
-  while (p < t.size() && !std::isspace(static_cast<unsigned char>(t[p])) && t[p] != '/' && t[p] != '>') ++p;
+  while (p < t.size() && !IsXmlSpace(t[p]) && t[p] != '/' && t[p] != '>') ++p;
   while (p < t.size()) {
-    while (p < t.size() && std::isspace(static_cast<unsigned char>(t[p]))) ++p;
+    while (p < t.size() && IsXmlSpace(t[p])) ++p;
+    if (p >= t.size()) break;
     if (t[p] == '/') {
       st.self_closing = true;
-      st.end = t.find('>', p) + 1;
+      st.end = After(t, p, ">");
       return st;
     }
     if (t[p] == '>') {
@@ -441,40 +472,41 @@ StartTag ScanStartTag(const std::string& t, size_t off) {
       return st;
     }
     const size_t nb = p;
-    while (p < t.size() && t[p] != '=' && !std::isspace(static_cast<unsigned char>(t[p]))) ++p;
+    while (p < t.size() && t[p] != '=' && !IsXmlSpace(t[p])) ++p;
     const std::string name = t.substr(nb, p - nb);
     while (p < t.size() && t[p] != '"' && t[p] != '\'') ++p;
-    const char q = t[p];
-    const size_t vb = p + 1, ve = t.find(q, vb);
-    st.attrs[name] = {vb, ve};
+    if (p >= t.size()) break;
+    const size_t ve = t.find(t[p], p + 1);
+    if (ve == std::string::npos) break;
+    st.attrs.emplace(name, Attr{p + 1, ve});
     p = ve + 1;
   }
+  st.end = std::string::npos;
   return st;
 }
 
-// Offset of the '<' of the end tag of the element whose name begins at `off`.
-size_t EndTagOffset(const std::string& t, size_t off) {
-  StartTag st = ScanStartTag(t, off);
-  if (st.self_closing) return std::string::npos;
+// Offset of the '<' of the end tag of the element whose start tag is `st`
+// (not self-closing), npos if it is not found.
+size_t EndTagOffset(const std::string& t, const StartTag& st) {
   size_t p = st.end;
   int depth = 1;
-  while (true) {
-    p = t.find('<', p);
-    if (t.compare(p, 4, "<!--") == 0) {
-      p = t.find("-->", p) + 3;
+  while (p != std::string::npos && (p = t.find('<', p)) != std::string::npos) {
+    if (t.compare(p, 4, "<!--") == 0) {  // "<!-->" does not end the comment
+      p = After(t, p + 4, "-->");
     } else if (t.compare(p, 9, "<![CDATA[") == 0) {
-      p = t.find("]]>", p) + 3;
+      p = After(t, p + 9, "]]>");
     } else if (t.compare(p, 2, "<?") == 0) {
-      p = t.find("?>", p) + 2;
+      p = After(t, p + 2, "?>");
     } else if (t.compare(p, 2, "</") == 0) {
       if (--depth == 0) return p;
-      p = t.find('>', p) + 1;
+      p = After(t, p + 2, ">");
     } else {
-      StartTag inner = ScanStartTag(t, p + 1);
+      const StartTag inner = ScanStartTag(t, p + 1);
       if (!inner.self_closing) ++depth;
       p = inner.end;
     }
   }
+  return std::string::npos;
 }
 
 // Whitespace indent of the line on which the element starting at `lt` ('<') stands, if only blanks precede it.
@@ -588,8 +620,7 @@ MergeResult MergeAirframe(const std::string& xml, const std::string& origin, con
   for (const auto& def : defs) {
     bool any = false;
     for (const auto& f : found) {
-      const bool is_conf = std::string(f.node.name()) == "configure";
-      if (f.full != def.name || is_conf != def.configure) continue;
+      if (f.full != def.name || (std::string_view(f.node.name()) == "configure") != def.configure) continue;
       any = true;
       const std::string where = d.Where(f.node);
       // Value text in the unit of the existing element.
@@ -619,10 +650,11 @@ MergeResult MergeAirframe(const std::string& xml, const std::string& origin, con
       }
       if (same) continue;
       const StartTag st = ScanStartTag(t, f.node.offset_debug());
+      if (st.end == std::string::npos) throw ConfigError(where + ": cannot read the start tag of " + def.name);
       auto it = st.attrs.find("value");
-      if (it == st.attrs.end()) {  // <define name="X"/> without value: add the attribute after the name
-        const Attr nameattr = st.attrs.at("name");
-        edits.push_back({nameattr.end + 1, nameattr.end + 1, " value=\"" + new_text + "\""});
+      if (it == st.attrs.end()) {  // <define name="X"/> without value: add the attribute after the element name
+        const size_t name_end = f.node.offset_debug() + std::strlen(f.node.name());
+        edits.push_back({name_end, name_end, " value=\"" + new_text + "\""});
       } else {
         edits.push_back({it->second.begin, it->second.end, new_text});
       }
@@ -633,9 +665,10 @@ MergeResult MergeAirframe(const std::string& xml, const std::string& origin, con
 
   // Containers for the missing values.
   const pugi::xml_node root = d.doc.child("airframe");
-  auto find_section = [&](const std::string& name) -> pugi::xml_node {
+  // A section of the define's name whose prefix begins its C name (another prefix cannot hold it).
+  auto find_section = [&](const FirmwareDefine& def) -> pugi::xml_node {
     for (pugi::xml_node s : root.children("section"))
-      if (name == s.attribute("name").value()) return s;
+      if (def.section == s.attribute("name").value() && def.name.rfind(s.attribute("prefix").value(), 0) == 0) return s;
     return {};
   };
   pugi::xml_node guidance_module;
@@ -660,7 +693,7 @@ MergeResult MergeAirframe(const std::string& xml, const std::string& origin, con
     } else if (def->section == kGuidSec && guidance_module) {
       c = guidance_module;
     } else {
-      c = find_section(def->section);
+      c = find_section(*def);
     }
     if (c) {
       into[c.offset_debug()].push_back(def);
@@ -677,17 +710,26 @@ MergeResult MergeAirframe(const std::string& xml, const std::string& origin, con
     if (!def.text.empty()) s += " type=\"string\"";
     return s + "/>";
   };
-  // Insertion point before the end tag of the element at `off`: at the newline before it when the
-  // end tag stands on its own line, else right before it.
-  auto insert_point = [&](size_t end_lt) {
+  // Appends `block` to the content of element `c`: before its end tag (at the newline before it
+  // when the end tag stands on its own line), or opening it when it is self-closing.
+  auto append = [&](const pugi::xml_node& c, const std::string& block, const std::string& end_indent) {
+    const size_t off = c.offset_debug();
+    const StartTag st = ScanStartTag(t, off);
+    if (st.end == std::string::npos) throw ConfigError(d.Where(c) + ": cannot read the start tag of <" + c.name() + ">");
+    if (st.self_closing) {
+      edits.push_back({st.end - 2, st.end, ">" + block + "\n" + end_indent + "</" + c.name() + ">"});
+      return;
+    }
+    const size_t end_lt = EndTagOffset(t, st);
+    if (end_lt == std::string::npos) throw ConfigError(d.Where(c) + ": cannot find the end tag of <" + c.name() + ">");
     size_t b = end_lt;
     while (b > 0 && (t[b - 1] == ' ' || t[b - 1] == '\t')) --b;
-    return (b > 0 && t[b - 1] == '\n') ? b - 1 : end_lt;
+    const size_t at = (b > 0 && t[b - 1] == '\n') ? b - 1 : end_lt;
+    edits.push_back({at, at, block});
   };
   for (const auto& [off, list] : into) {
     const pugi::xml_node c = containers[off];
     const std::string prefix = std::string(c.name()) == "section" ? c.attribute("prefix").value() : "";
-    const size_t end_lt = EndTagOffset(t, off);
     std::string indent = "  ";
     pugi::xml_node last;
     for (pugi::xml_node ch : c.children())
@@ -704,15 +746,9 @@ MergeResult MergeAirframe(const std::string& xml, const std::string& origin, con
       res.changes.push_back(d.Where(c) + ": + " + def->name + " = " + FormatValue(*def) + " (in <" + c.name() +
                             " name=\"" + c.attribute("name").value() + "\">)");
     }
-    if (end_lt == std::string::npos) {  // self-closing container: open it
-      const StartTag st = ScanStartTag(t, off);
-      edits.push_back({st.end - 2, st.end, ">" + block + "\n" + cont_indent.value_or("") + "</" + c.name() + ">"});
-    } else {
-      edits.push_back({insert_point(end_lt), insert_point(end_lt), block});
-    }
+    append(c, block, cont_indent.value_or(""));
   }
   if (!new_sections.empty()) {
-    const size_t end_lt = EndTagOffset(t, root.offset_debug());
     std::string indent = "  ";
     if (pugi::xml_node s = root.child("section")) {
       if (auto li = LineIndent(t, s.offset_debug() - 1)) indent = *li;
@@ -726,7 +762,7 @@ MergeResult MergeAirframe(const std::string& xml, const std::string& origin, con
       }
       block += "\n" + indent + "</section>";
     }
-    edits.push_back({insert_point(end_lt), insert_point(end_lt), block});
+    append(root, block, LineIndent(t, root.offset_debug() - 1).value_or(""));
   }
   std::stable_sort(edits.begin(), edits.end(), [](const Edit& a, const Edit& b) { return a.begin < b.begin; });
   std::string out;
@@ -805,7 +841,7 @@ class Importer {
   }
   std::optional<std::string> Text(const std::string& name) {
     for (const auto& f : found_)
-      if (f.full == name) {
+      if (f.full == name && std::string(f.node.name()) == "define") {
         where_[name] = d_.Where(f.node);
         return Trim(f.value);
       }
@@ -829,12 +865,21 @@ class Importer {
       if (positive) Positive(name, *v);
       dst = Round15(*v * scale);
       if (scale == 1.0) dst = *v;
-      res_.imported.push_back(path);
+      Imported(name, {path});
     } else {
       res_.notes.push_back(name + ": not in the file, " + path + " kept");
     }
   }
   void Note(const std::string& s) { res_.notes.push_back(s); }
+  // Records the SimConfig paths set from define `name` (Source: a further define they depend on).
+  void Source(const std::string& name, std::initializer_list<std::string> paths) {
+    for (const auto& p : paths) source_[p].insert(name);
+  }
+  void Imported(const std::string& name, std::initializer_list<std::string> paths) {
+    res_.imported.insert(res_.imported.end(), paths);
+    Source(name, paths);
+  }
+  void ValidateImported() const;
   void ReadPivotGains();
   void ReadSchedule();
   void CheckActuators();
@@ -842,8 +887,47 @@ class Importer {
   Doc d_;
   std::vector<Found> found_;
   std::map<std::string, std::string> where_;
+  std::map<std::string, std::set<std::string>> source_;  // SimConfig path -> defines it was read from
   ImportResult res_;
 };
+
+// Validates the imported values. Each error line names the define (with its
+// line) that the offending value was read from, or says that the value is not
+// from the file.
+void Importer::ValidateImported() const {
+  SimConfig check = res_.config;
+  try {
+    Validate(check, d_.origin);
+  } catch (const ConfigError& e) {
+    std::string msg = d_.origin + ": the imported values violate a parameter rule:";
+    const std::string lead = d_.origin + ": ";
+    std::stringstream lines(e.what());
+    for (std::string line; std::getline(lines, line);) {
+      const std::string body = line.rfind(lead, 0) == 0 ? line.substr(lead.size()) : line;
+      // "path = value: rule" (a field) or "key, key: rule" (a rule between fields, keys relative to their section).
+      const size_t eq = body.find(" = "), colon = body.find(": ");
+      const std::string keys = body.substr(0, std::min(eq, colon));
+      // A key names an imported path when it is the path or its last components.
+      auto names = [](const std::string& path, const std::string& key) {
+        return !key.empty() && (path == key || (path.size() > key.size() && path[path.size() - key.size() - 1] == '.' &&
+                                                path.compare(path.size() - key.size(), key.size(), key) == 0));
+      };
+      std::set<std::string> defines;
+      std::stringstream ks(keys);
+      for (std::string key; std::getline(ks, key, ',');)
+        for (const auto& [path, from] : source_)
+          if (names(path, Trim(key))) defines.insert(from.begin(), from.end());
+      if (defines.size() == 1) {
+        msg += "\n" + At(*defines.begin()) + ": " + body + " [define " + *defines.begin() + "]";
+      } else {
+        std::string from;
+        for (const auto& name : defines) from += (from.empty() ? "" : ", ") + name + " at " + At(name);
+        msg += "\n" + d_.origin + ": " + body + (from.empty() ? " [not set by the file]" : " [defines " + from + "]");
+      }
+    }
+    throw ConfigError(msg);
+  }
+}
 
 void Importer::CheckActuators() {
   static const std::array<std::set<std::string>, 6> kAliases = {
@@ -925,16 +1009,22 @@ void Importer::ReadPivotGains() {
     }
     if (paper) {
       pp.gains = "paper";
-      res_.imported.insert(res_.imported.end(),
-                           {"controller.pivot.gains", "controller.pivot.k1", "controller.pivot.k2"});
+      Imported(nt, {"controller.pivot.gains", "controller.pivot.k1", "controller.pivot.k2"});
+      Source(nq, {"controller.pivot.gains", "controller.pivot.k1", "controller.pivot.k2"});
     } else {
       if (!(*gt + giv > 0)) Fail(nt, *gt, "GAIN_THETA + GAIN_I must be > 0 (no pitch stiffness otherwise)");
       pp.gains = "firmware";
       pp.gain_theta = *gt;
       pp.gain_q = *gq;
       pp.gain_i = giv;
-      res_.imported.insert(res_.imported.end(), {"controller.pivot.gains", "controller.pivot.gain_theta",
-                                                 "controller.pivot.gain_q", "controller.pivot.gain_i"});
+      Imported(nt, {"controller.pivot.gains", "controller.pivot.gain_theta"});
+      Imported(nq, {"controller.pivot.gain_q"});
+      Source(nq, {"controller.pivot.gains"});
+      if (gi) {
+        Imported(ni, {"controller.pivot.gain_i"});
+      } else {
+        res_.imported.push_back("controller.pivot.gain_i");  // taken as 0
+      }
       char buf[300];
       if (giv != 0) {
         std::snprintf(buf, sizeof buf, "%s = %s: pivot gains imported as given (controller.pivot.gains = \"firmware\")",
@@ -956,7 +1046,7 @@ void Importer::ReadPivotGains() {
     if (!(*fc > 0 && *fc < 0.5 * rate))
       Fail(nc, *fc, "must be in (0, " + FormatNumber(0.5 * rate) + ") Hz (0 < cutoff < PERIODIC_FREQUENCY / 2)");
     pp.rate_cutoff = *fc;
-    res_.imported.push_back("controller.pivot.rate_cutoff");
+    Imported(nc, {"controller.pivot.rate_cutoff"});
   } else if (gt) {
     Note(nc + ": not in the file: controller.pivot.rate_cutoff kept (" + FormatNumber(pp.rate_cutoff) +
          " Hz, 0: unfiltered); the firmware filters the pivot's pitch rate at a built-in 5 Hz when it is absent");
@@ -987,7 +1077,7 @@ void Importer::ReadSchedule() {
       throw ConfigError(At(P + key + "_SHAPE") + ": define " + P + key + "_SHAPE value \"" + *shape +
                         "\": must be one of cosine smoothstep pchip");
     curve->shape = *shape;
-    res_.imported.push_back("controller.schedule." + lower + ".shape");
+    Imported(P + key + "_SHAPE", {"controller.schedule." + lower + ".shape"});
     if (*shape == "smoothstep") {
       Set(P + key + "_CENTER", curve->center, "controller.schedule." + lower + ".center_deg");
       Set(P + key + "_WIDTH", curve->width, "controller.schedule." + lower + ".width_deg", true);
@@ -1002,6 +1092,11 @@ void Importer::ReadSchedule() {
       if (k < 2 || k > kMaxScheduleKnots)
         throw ConfigError(At(pn) + ": define " + pn + " value \"" + *praw + "\": must have 2.." +
                           std::to_string(kMaxScheduleKnots) + " knots");
+      // The name gives the unit (the exporter writes none): a unit attribute would convert twice or not at all.
+      for (const auto& f : found_)
+        if (f.full == pn && !f.unit.empty())
+          throw ConfigError(d_.Where(f.node) + ": define " + pn + " unit=\"" + f.unit +
+                            "\": the knot pitches are in deg by the name; no unit attribute");
       auto p = Get(pn, k);
       auto w = Get(wn, k);
       if (!w) throw ConfigError(d_.origin + ": define " + wn + " missing for the pchip shape");
@@ -1010,16 +1105,16 @@ void Importer::ReadSchedule() {
         curve->knot_pitch[i] = Round15((*p)[i] * kDegToRad);
         curve->knot_log10_w[i] = (*w)[i];
       }
-      res_.imported.push_back("controller.schedule." + lower + ".knots");
+      const std::string sec = "controller.schedule." + lower + ".";
+      Imported(pn, {sec + "knots"});
+      for (int i = 0; i < k; ++i) {
+        Imported(pn, {sec + "pitch" + std::to_string(i) + "_deg"});
+        Imported(wn, {sec + "log10_w" + std::to_string(i)});
+      }
     }
   }
   // The table in the file must be the one these parameters give (the firmware flies the table).
-  SimConfig check = res_.config;
-  try {
-    Validate(check, d_.origin);
-  } catch (const ConfigError& e) {
-    throw ConfigError(std::string("imported weight schedule is invalid: ") + e.what());
-  }
+  ValidateImported();
   const WeightSchedule ws(sp);
   const int n = static_cast<int>(ws.breakpoints().size());
   if (auto nn = Num(P + "N")) {
@@ -1058,7 +1153,7 @@ ImportResult Importer::Run() {
   Positive(E + "MAPPING", *mapping);
   const double M = *mapping;
   m.max_tilt = m.max_elevon = Round15(M * kPprzMax);
-  res_.imported.insert(res_.imported.end(), {"controller.model.max_tilt_deg", "controller.model.max_elevon_deg"});
+  Imported(E + "MAPPING", {"controller.model.max_tilt_deg", "controller.model.max_elevon_deg"});
   Set(E + "MASS", m.mass, "controller.model.mass", true);
   Set(E + "I_XX", m.ixx, "controller.model.ixx", true);
   Set(E + "I_YY", m.iyy, "controller.model.iyy", true);
@@ -1070,10 +1165,13 @@ ImportResult Importer::Run() {
   Set(E + "K3", r.k3, "rotor.k3");
   Set(E + "PITCH_EFF_AT_60", c.elevon_eff.pitch_fwd, "controller.elevon_eff.pitch_fwd", false, 1.0 / (kGScaling * M));
   Set(E + "YAW_EFF_AT_60", c.elevon_eff.yaw_fwd, "controller.elevon_eff.yaw_fwd", false, 1.0 / (kGScaling * M));
+  // Values converted with the servo mapping (PPRZ -> rad) come from it too.
+  for (const char* p : {"controller.elevon_eff.pitch_fwd", "controller.elevon_eff.yaw_fwd"})
+    if (source_.count(p)) Source(E + "MAPPING", {p});
 
   if (auto f = Get("PERIODIC_FREQUENCY", 1, true)) {
     c.indi.rate = Positive("PERIODIC_FREQUENCY", (*f)[0]);
-    res_.imported.push_back("controller.indi.rate");
+    Imported("PERIODIC_FREQUENCY", {"controller.indi.rate"});
   }
   auto& ip = c.indi;
   Set(I + "REF_ERR_P", ip.ref_err_p, "controller.indi.ref_err_p");
@@ -1088,7 +1186,7 @@ ImportResult Importer::Run() {
                                  {I + "MAX_R", &ip.max_rate_r, "controller.indi.max_rate_r_deg"}}) {
     if (auto v = Num(name)) {
       *dst = Round15(Positive(name, *v));
-      res_.imported.push_back(path);
+      Imported(name, {path});
     }
   }
   auto same_entries = [&](const std::string& name, const std::vector<double>& v, std::initializer_list<int> idx,
@@ -1106,24 +1204,26 @@ ImportResult Importer::Run() {
     const double fm = Positive(I + "ACT_FREQ", same_entries(I + "ACT_FREQ", *v, {2, 3}, "motor time constant"));
     m.servo_tau = Round15(1.0 / fs);
     m.motor_tau = Round15(1.0 / fm);
-    res_.imported.insert(res_.imported.end(), {"controller.model.servo_tau", "controller.model.motor_tau"});
+    Imported(I + "ACT_FREQ", {"controller.model.servo_tau", "controller.model.motor_tau"});
   }
   if (auto v = Get(I + "ACT_RATE_LIMIT", 6)) {
     const double rl = Positive(I + "ACT_RATE_LIMIT", same_entries(I + "ACT_RATE_LIMIT", *v, {0, 1, 4, 5}, "servo rate limit"));
     m.servo_rate = Round15(rl * M * ip.rate);
-    res_.imported.push_back("controller.model.servo_rate");
+    Imported(I + "ACT_RATE_LIMIT", {"controller.model.servo_rate"});
+    Source(E + "MAPPING", {"controller.model.servo_rate"});
+    if (where_.count("PERIODIC_FREQUENCY")) Source("PERIODIC_FREQUENCY", {"controller.model.servo_rate"});
     if ((*v)[2] < kPprzMax || (*v)[3] < kPprzMax)
       Note(I + "ACT_RATE_LIMIT: motor entries below 9600: the controller models no motor rate limit (ignored)");
   }
   if (auto v = Get(I + "WLS_PRIORITIES", 4)) {
     for (int i = 0; i < 4; ++i) ip.wv[i] = Positive(I + "WLS_PRIORITIES", (*v)[i]);
-    res_.imported.insert(res_.imported.end(), {"controller.indi.wv_p", "controller.indi.wv_q", "controller.indi.wv_r",
-                                               "controller.indi.wv_thrust"});
+    Imported(I + "WLS_PRIORITIES",
+             {"controller.indi.wv_p", "controller.indi.wv_q", "controller.indi.wv_r", "controller.indi.wv_thrust"});
   }
   std::optional<std::vector<double>> wu = Get(I + "WLS_WU", 6);
   if (wu) {
     ip.wu_thrust = Positive(I + "WLS_WU", same_entries(I + "WLS_WU", *wu, {2, 3}, "thrust weight"));
-    res_.imported.push_back("controller.indi.wu_thrust");
+    Imported(I + "WLS_WU", {"controller.indi.wu_thrust"});
   }
   auto& pp = c.pivot;
   Set(I + "L1", pp.l1, "controller.pivot.l1", true);
@@ -1131,7 +1231,7 @@ ImportResult Importer::Run() {
   Set(I + "WEIGHT_T", pp.weight_t, "controller.pivot.weight_t", true);
   if (auto v = Num(I + "WEIGHT_S")) {
     pp.weight_tilt = Round15(kFirmwarePivotTiltScale / std::sqrt(Positive(I + "WEIGHT_S", *v)));
-    res_.imported.push_back("controller.pivot.weight_tilt_deg");
+    Imported(I + "WEIGHT_S", {"controller.pivot.weight_tilt_deg"});
   }
   Set(I + "WU_ALPHA", c.schedule.smoothing, "controller.schedule.smoothing");
   ReadPivotGains();
@@ -1148,19 +1248,19 @@ ImportResult Importer::Run() {
   Set("FWD_SIDESLIP_GAIN", g.fwd_sideslip_gain, "controller.guidance.fwd_sideslip_gain");
   if (auto v = Get("GUIDANCE_INDI_HYBRID_WLS_PRIORITIES", 3)) {
     for (int i = 0; i < 3; ++i) g.wv[i] = Positive("GUIDANCE_INDI_HYBRID_WLS_PRIORITIES", (*v)[i]);
-    res_.imported.insert(res_.imported.end(), {"controller.guidance.wv_north", "controller.guidance.wv_east",
-                                               "controller.guidance.wv_down"});
+    Imported("GUIDANCE_INDI_HYBRID_WLS_PRIORITIES",
+             {"controller.guidance.wv_north", "controller.guidance.wv_east", "controller.guidance.wv_down"});
   }
   if (auto v = Get("GUIDANCE_INDI_HYBRID_WU", 3)) {
     for (int i = 0; i < 3; ++i) g.wu[i] = Positive("GUIDANCE_INDI_HYBRID_WU", (*v)[i]);
-    res_.imported.insert(res_.imported.end(), {"controller.guidance.wu_roll", "controller.guidance.wu_pitch",
-                                               "controller.guidance.wu_thrust"});
+    Imported("GUIDANCE_INDI_HYBRID_WU",
+             {"controller.guidance.wu_roll", "controller.guidance.wu_pitch", "controller.guidance.wu_thrust"});
   }
   Set("NAV_CLIMB_VSPEED", c.nav.climb_speed, "controller.nav.climb_speed", true);
   if (auto v = Num("NAV_DESCEND_VSPEED")) {
     if (!(*v < 0)) Fail("NAV_DESCEND_VSPEED", *v, "must be < 0 (the firmware's descent speed is negative)");
     c.nav.descend_speed = -*v;
-    res_.imported.push_back("controller.nav.descend_speed");
+    Imported("NAV_DESCEND_VSPEED", {"controller.nav.descend_speed"});
   }
   ReadSchedule();
 
@@ -1183,7 +1283,8 @@ ImportResult Importer::Run() {
       Note(name + ": elevon_L and elevon_R entries differ (" + FormatNumber(eL) + ", " + FormatNumber(eR) +
            "): imported their mean");
     dst = Round15(0.5 * (eL + eR));
-    res_.imported.push_back(path);
+    Imported(name, {path});
+    Source(E + "MAPPING", {path});
   };
   elevon_eff(1, c.elevon_eff.pitch_hover, "controller.elevon_eff.pitch_hover");
   elevon_eff(2, c.elevon_eff.yaw_hover, "controller.elevon_eff.yaw_hover");
@@ -1195,11 +1296,7 @@ ImportResult Importer::Run() {
       }
   }
 
-  try {
-    Validate(res_.config, d_.origin);
-  } catch (const ConfigError& e) {
-    throw ConfigError(std::string("imported values violate a parameter rule: ") + e.what());
-  }
+  ValidateImported();
   // Derived values: compare the file's with what the imported model gives.
   const auto derived = FirmwareG1(res_.config);
   for (int row = 0; row < 4; ++row) {

@@ -1,0 +1,1 @@
+<airframe><section name="X" value="ÿþ"/></airframe>

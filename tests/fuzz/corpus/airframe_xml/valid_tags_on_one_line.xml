@@ -1,0 +1,1 @@
+<airframe name="one"><section name="STABILIZATION_ATTITUDE_INDI" prefix="STABILIZATION_INDI_"><define name="REF_ERR_P" value="80"/></section><section name="CONTROL_EFFECTIVENESS" prefix="CTRL_EFF_CALC_"><define name="MAPPING" value="0.000114537232162128"/></section></airframe>

@@ -1,0 +1,290 @@
+// The airframe importer's and merge's contract on hostile input (every input
+// imports or throws a ConfigError whose every line names the file), checked
+// on the fuzzing seed corpus and on the inputs tests/fuzz/fuzz_airframe_xml
+// found (scripts/fuzz.sh).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "tiltsitter/model/config_io.h"
+#include "tiltsitter/optim/paparazzi.h"
+
+namespace tiltsitter::paparazzi {
+namespace {
+
+const std::string kCorpusDir = std::string(TILTSITTER_SOURCE_DIR) + "/tests/fuzz/corpus/airframe_xml";
+
+// Imports `xml`; returns "" on success, else the ConfigError message. Any other
+// exception fails the test (and escapes, naming itself).
+std::string Import(const std::string& xml, const std::string& origin = "f.xml") {
+  try {
+    ImportAirframe(xml, origin, SimConfig{});
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+std::string Merge(const std::string& xml, const SimConfig& cfg, std::string* merged = nullptr) {
+  try {
+    const MergeResult m = MergeAirframe(xml, "f.xml", cfg);
+    if (merged) *merged = m.text;
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// Every line of a ConfigError starts with the origin (one problem per line).
+void ExpectEveryLineNames(const std::string& msg, const std::string& origin) {
+  std::istringstream lines(msg);
+  std::string line;
+  int n = 0;
+  while (std::getline(lines, line)) {
+    ++n;
+    EXPECT_EQ(line.rfind(origin, 0), 0u) << "line " << n << " of:\n" << msg;
+  }
+  EXPECT_GT(n, 0);
+}
+
+int LineOf(const std::string& text, const std::string& needle) {
+  const size_t at = text.find(needle);
+  EXPECT_NE(at, std::string::npos) << needle;
+  return 1 + static_cast<int>(std::count(text.begin(), text.begin() + std::min(at, text.size()), '\n'));
+}
+
+// The exporter's file with the first `from` replaced by `to`.
+std::string Edited(const std::string& from, const std::string& to) {
+  std::string s = ExportAirframeXml(SimConfig{});
+  const size_t p = s.find(from);
+  EXPECT_NE(p, std::string::npos) << from;
+  return p == std::string::npos ? s : s.replace(p, from.size(), to);
+}
+
+TEST(PaparazziFuzzRegressions, SeedCorpusKeepsTheContract) {
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : std::filesystem::directory_iterator(kCorpusDir))
+    if (e.is_regular_file()) files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  ASSERT_GE(files.size(), 20u) << kCorpusDir;
+  int valid = 0, invalid = 0;
+  for (const auto& path : files) {
+    const std::string name = path.filename().string();
+    const std::string text = ReadTextFile(path.string());
+    const std::string msg = Import(text, path.string());
+    if (name.rfind("valid_", 0) == 0) {
+      EXPECT_EQ(msg, "") << name;
+      ++valid;
+    } else if (name.rfind("invalid_", 0) == 0) {
+      EXPECT_NE(msg, "") << name << " was imported";
+      ++invalid;
+    }
+    if (!msg.empty()) ExpectEveryLineNames(msg, path.string());
+    // The merge of the defaults: a document, or an error naming the file.
+    const std::string merge_msg = Merge(text, SimConfig{});
+    if (!merge_msg.empty()) ExpectEveryLineNames(merge_msg, "f.xml");
+  }
+  EXPECT_GE(valid, 10);
+  EXPECT_GE(invalid, 20);
+}
+
+// Each invalid seed fails for the reason it was written for.
+TEST(PaparazziFuzzRegressions, InvalidSeedsFailForTheirReason) {
+  const std::vector<std::pair<std::string, std::string>> expected = {
+      {"invalid_missing_indi_section.xml", ": missing section <section name=\"STABILIZATION_ATTITUDE_INDI\""},
+      {"invalid_missing_effectiveness_section.xml", ": missing section <section name=\"CONTROL_EFFECTIVENESS\""},
+      {"invalid_missing_mapping.xml", ": define CTRL_EFF_CALC_MAPPING missing"},
+      {"invalid_nan_value.xml", ":17: define STABILIZATION_INDI_REF_ERR_Q value \"nan\": must not be NaN"},
+      {"invalid_inf_in_array.xml", "STABILIZATION_INDI_WLS_PRIORITIES value \"{10, inf, 0.1, 1}\": must be finite"},
+      {"invalid_not_a_number.xml", "CTRL_EFF_CALC_MASS value \"0.45 kg\": '0.45 kg' is not a number"},
+      {"invalid_array_too_short.xml", "must be an array of 6 numbers {a, b, ...} (got 5)"},
+      {"invalid_array_for_scalar.xml", "STABILIZATION_INDI_L1 value \"{0.23}\": must be a single number"},
+      {"invalid_scalar_for_array.xml", "STABILIZATION_INDI_G2 value \"0\": must be an array of 6"},
+      {"invalid_empty_array_element.xml", "has an empty element"},
+      {"invalid_unclosed_array.xml", "must be a number or an array"},
+      {"invalid_unknown_actuator.xml", "unknown actuator 'flap'"},
+      {"invalid_actuator_order.xml", "actuator 0 is 'tilt_right'"},
+      {"invalid_num_act.xml", ":8: configure INDI_NUM_ACT value 5: must be 6"},
+      {"invalid_servo_flags.xml", "STABILIZATION_INDI_ACT_IS_SERVO: must be {1, 1, 0, 0, 1, 1}"},
+      {"invalid_unit_unsupported.xml", "STABILIZATION_INDI_MAX_P unit=\"rpm\": unsupported unit"},
+      {"invalid_duplicate_different.xml", ":18: define STABILIZATION_INDI_REF_ERR_Q value \"91\": differs from the value at line 17"},
+      {"invalid_huge_number.xml", "CTRL_EFF_CALC_I_XX value \"1e400\": must be finite"},
+      {"invalid_negative_mass.xml", "CTRL_EFF_CALC_MASS value -1: must be > 0"},
+      {"invalid_descend_positive.xml", "NAV_DESCEND_VSPEED value 0.8: must be < 0"},
+      {"invalid_pivot_gain_alone.xml", "PIVOT_GAIN_THETA and STABILIZATION_INDI_PIVOT_GAIN_Q: both or neither"},
+      {"invalid_shape.xml", "WEIGHT_SCHEDULE_TILT_SHAPE value \"sigmoid\": must be one of"},
+      {"invalid_schedule_table_mismatch.xml", "WEIGHT_SCHEDULE_TILT element 0 = 0.5: does not match"},
+      {"invalid_schedule_n.xml", "WEIGHT_SCHEDULE_N value 3: must be 61"},
+      {"invalid_elevon_signs.xml", "G1_PITCH elevon entries 1.50043774132388, 1.50043774132388: signs disagree"},
+      {"invalid_max_tilt_rule.xml", "controller.model.max_tilt_deg = 5500.394833255903: must be in (0, 90] [define CTRL_EFF_CALC_MAPPING]"},
+      {"invalid_tiny_number.xml", "controller.elevon_eff.pitch_fwd = inf"},
+      {"invalid_define_without_value.xml", "define STABILIZATION_INDI_L2 value \"\": is empty"},
+      {"invalid_doctype_entities.xml", "CTRL_EFF_CALC_MASS value \"&mass;\": '&mass;' is not a number"},
+      {"invalid_not_an_airframe.xml", ": not an airframe file"},
+      {"invalid_malformed_mismatched.xml", ": malformed XML: Start-end tags mismatch"},
+      {"invalid_malformed_unclosed.xml", ": malformed XML"},
+      {"invalid_empty.xml", ":1: malformed XML: No document element found"},
+      {"invalid_deep_nesting.xml", ": missing section"},
+  };
+  for (const auto& [file, fragment] : expected) {
+    const std::string path = kCorpusDir + "/" + file;
+    const std::string msg = Import(ReadTextFile(path), path);
+    EXPECT_NE(msg.find(fragment), std::string::npos) << file << ":\n" << msg;
+  }
+}
+
+// Found by the fuzzer (seed invalid_max_tilt_rule.xml): a value that breaks a
+// parameter rule only after conversion was reported as "imported weight
+// schedule is invalid: ...", not beginning with the file and naming no define.
+TEST(PaparazziFuzzRegressions, RuleViolationNamesTheFileLineAndDefine) {
+  const std::string xml = Edited("name=\"MAPPING\" value=\"0.000114537232162128\"", "name=\"MAPPING\" value=\"0.01\"");
+  const std::string msg = Import(xml);
+  ASSERT_NE(msg, "");
+  ExpectEveryLineNames(msg, "f.xml");
+  const std::string line = "f.xml:" + std::to_string(LineOf(xml, "name=\"MAPPING\"")) + ": ";
+  EXPECT_NE(msg.find(line + "controller.model.max_tilt_deg = 5500.394833255903: must be in (0, 90] "
+                            "[define CTRL_EFF_CALC_MAPPING]"),
+            std::string::npos)
+      << msg;
+  EXPECT_EQ(msg.find("weight schedule"), std::string::npos) << msg;
+}
+
+// Found by the fuzzer (seed invalid_tiny_number.xml): a value derived from two
+// defines names both, each with its line.
+TEST(PaparazziFuzzRegressions, DerivedValueViolationNamesEveryDefineItComesFrom) {
+  const std::string xml =
+      Edited("name=\"MAPPING\" value=\"0.000114537232162128\"", "name=\"MAPPING\" value=\"4.9e-324\"");
+  const std::string msg = Import(xml);
+  ASSERT_NE(msg, "");
+  ExpectEveryLineNames(msg, "f.xml");
+  EXPECT_NE(msg.find("controller.elevon_eff.pitch_fwd = inf"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("CTRL_EFF_CALC_MAPPING at f.xml:" + std::to_string(LineOf(xml, "name=\"MAPPING\""))),
+            std::string::npos)
+      << msg;
+  EXPECT_NE(msg.find("CTRL_EFF_CALC_PITCH_EFF_AT_60 at f.xml:" + std::to_string(LineOf(xml, "name=\"PITCH_EFF_AT_60\""))),
+            std::string::npos)
+      << msg;
+}
+
+// A rule between two fields (w_min <= w_max) names the defines of both.
+TEST(PaparazziFuzzRegressions, RuleBetweenFieldsNamesBothDefines) {
+  std::string xml = Edited("name=\"W_MIN\" value=\"0.001\"", "name=\"W_MIN\" value=\"2\"");
+  const std::string msg = Import(xml);
+  ExpectEveryLineNames(msg, "f.xml");
+  EXPECT_NE(msg.find("w_min, w_max: w_min <= w_max [defines WEIGHT_SCHEDULE_W_MAX at f.xml:" +
+                     std::to_string(LineOf(xml, "name=\"W_MAX\"")) + ", WEIGHT_SCHEDULE_W_MIN at f.xml:" +
+                     std::to_string(LineOf(xml, "name=\"W_MIN\"")) + "]"),
+            std::string::npos)
+      << msg;
+}
+
+// Found by the fuzzer: pugixml accepts an attribute given twice and reads the
+// first; the merge edited the last one, so the merged file kept the old value.
+TEST(PaparazziFuzzRegressions, AttributeGivenTwiceIsMalformed) {
+  const std::string xml =
+      Edited("<define name=\"WEIGHT_T\" value=\"8.56\"/>", "<define name=\"WEIGHT_T\" value=\"8.60\" value=\"1\"/>");
+  const std::string line = "f.xml:" + std::to_string(LineOf(xml, "name=\"WEIGHT_T\"")) + ": ";
+  for (const std::string& msg : {Import(xml), Merge(xml, SimConfig{})}) {
+    EXPECT_NE(msg.find(line + "malformed XML: attribute value given twice in <define>"), std::string::npos) << msg;
+    ExpectEveryLineNames(msg, "f.xml");
+  }
+}
+
+// Found by the fuzzer (seed invalid_wrong_prefix_section.xml): merging into a
+// section of the right name but another prefix cut the prefix's length off
+// the C name ("CTRL_EFF_CALC_MASS" became EFF_ + "EFF_CALC_MASS"); now the
+// values go to a new section with the firmware's prefix.
+TEST(PaparazziFuzzRegressions, MergeIntoASectionWithAnotherPrefixKeepsTheNames) {
+  const std::string xml = Edited("prefix=\"CTRL_EFF_CALC_\"", "prefix=\"EFF_\"");
+  ASSERT_NE(Import(xml).find("define CTRL_EFF_CALC_MAPPING missing"), std::string::npos);
+  std::string merged;
+  ASSERT_EQ(Merge(xml, SimConfig{}, &merged), "");
+  EXPECT_EQ(merged.find("EFF_CALC_MASS\""), std::string::npos) << merged;
+  const ImportResult r = ImportAirframe(merged, "merged.xml", SimConfig{});
+  EXPECT_EQ(r.config.controller.model.mass, SimConfig{}.controller.model.mass);
+  EXPECT_EQ(r.config.airframe.rotor.k3, SimConfig{}.airframe.rotor.k3);
+  // The section of the other prefix is kept as it was.
+  EXPECT_NE(merged.find("<section name=\"CONTROL_EFFECTIVENESS\" prefix=\"EFF_\">\n    <define name=\"MASS\""),
+            std::string::npos);
+}
+
+// Found by the fuzzer: the merge's scan for the end tag took "<!-->" for a
+// whole comment (pugixml, like XML, reads on to the next "-->"), lost count of
+// the nesting and ran past the end of the text (std::out_of_range escaped).
+TEST(PaparazziFuzzRegressions, MergeScansCommentsThatBeginWithAnAngleBracket) {
+  const std::string xml = Edited("<section name=\"MISC\">\n",
+                                 "<section name=\"MISC\">\n    <!--><module name=\"m\"><module name=\"m\"> -->\n");
+  ASSERT_EQ(Import(xml), "");
+  SimConfig tuned;
+  tuned.controller.guidance.fwd_sideslip_gain = 0.5;
+  std::string without;
+  {  // the define goes missing from MISC: the merge must add it before </section>, after the comment
+    const std::string from = "    <define name=\"FWD_SIDESLIP_GAIN\" value=\"0.06\"/> <!-- rad/s per m/s^2 -->\n";
+    without = xml;
+    const size_t p = without.find(from);
+    ASSERT_NE(p, std::string::npos);
+    without.erase(p, from.size());
+  }
+  std::string merged;
+  ASSERT_EQ(Merge(without, tuned, &merged), "");
+  EXPECT_NE(merged.find("<module name=\"m\"> -->\n    <define name=\"FWD_SIDESLIP_GAIN\" value=\"0.5\"/>\n  </section>"),
+            std::string::npos)
+      << merged;
+  EXPECT_EQ(ImportAirframe(merged, "merged.xml", SimConfig{}).config.controller.guidance.fwd_sideslip_gain, 0.5);
+}
+
+// A self-closing <airframe/> root (its end tag was searched for and not found:
+// a read before the text) and a define without a name attribute (the value
+// was inserted after the missing name: std::out_of_range escaped).
+TEST(PaparazziFuzzRegressions, MergeOpensASelfClosingRootAndHandlesNamelessDefines) {
+  std::string merged;
+  ASSERT_EQ(Merge("<airframe name=\"x\"/>", SimConfig{}, &merged), "");
+  EXPECT_EQ(merged.rfind("<airframe name=\"x\">\n\n  <section name=\"STABILIZATION_ATTITUDE_INDI\"", 0), 0u) << merged;
+  EXPECT_EQ(Import(merged), "");
+  const std::string nameless =
+      "<airframe>\n  <section name=\"S\" prefix=\"CTRL_EFF_CALC_MASS\">\n    <define/>\n  </section>\n</airframe>\n";
+  ASSERT_EQ(Merge(nameless, SimConfig{}, &merged), "");
+  EXPECT_NE(merged.find("<define value=\"0.4561\"/>"), std::string::npos) << merged;
+}
+
+// A <configure> named like the pchip knot define was taken for it by the
+// length check and then missing for the read (an empty optional dereferenced).
+TEST(PaparazziFuzzRegressions, ConfigureIsNotTakenForAScheduleDefine) {
+  SimConfig c;
+  c.controller.schedule.tilt.shape = "pchip";
+  std::string xml = ExportAirframeXml(c);
+  const std::string from = "<define name=\"TILT_KNOT_PITCH_DEG\"";
+  const size_t p = xml.find(from);
+  ASSERT_NE(p, std::string::npos);
+  xml.replace(p, from.size(), "<configure name=\"TILT_KNOT_PITCH_DEG\"");
+  const std::string msg = Import(xml);
+  EXPECT_NE(msg.find("f.xml: define WEIGHT_SCHEDULE_TILT_KNOT_PITCH_DEG missing for the pchip shape"), std::string::npos)
+      << msg;
+}
+
+// The knot pitch define has its unit in its name: with unit="deg" the
+// importer converted deg -> rad twice (without the table in the file the wrong
+// curve was imported silently; with it, the error blamed the table).
+TEST(PaparazziFuzzRegressions, KnotPitchesTakeNoUnitAttribute) {
+  SimConfig c;
+  c.controller.schedule.tilt.shape = "pchip";
+  std::string xml = ExportAirframeXml(c);
+  const std::string from = "<define name=\"TILT_KNOT_PITCH_DEG\"";
+  const size_t p = xml.find(from);
+  ASSERT_NE(p, std::string::npos);
+  xml.insert(p + from.size(), " unit=\"deg\"");
+  ASSERT_EQ(Import(ExportAirframeXml(c)), "");
+  const std::string msg = Import(xml);
+  ExpectEveryLineNames(msg, "f.xml");
+  EXPECT_NE(msg.find("f.xml:" + std::to_string(LineOf(xml, from)) +
+                     ": define WEIGHT_SCHEDULE_TILT_KNOT_PITCH_DEG unit=\"deg\": the knot pitches are in deg by the name"),
+            std::string::npos)
+      << msg;
+}
+
+}  // namespace
+}  // namespace tiltsitter::paparazzi
