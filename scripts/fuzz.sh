@@ -1,19 +1,38 @@
 #!/usr/bin/env bash
-# Fuzzes the TOML config loader: builds tests/fuzz/fuzz_toml with clang
-# (libFuzzer + ASan + UBSan, build/fuzz) and runs it for SECONDS (default 600)
-# from the seed corpus tests/fuzz/corpus/toml and the shipped airframe files.
-# The contract it checks is in tests/fuzz/fuzz_toml.cc. New inputs go to
-# build/fuzz/corpus/toml (the repository corpus is only read); a finding is
-# written to build/fuzz/artifacts/ and fails the script. Reproduce one with
-#   build/fuzz/tests/fuzz/fuzz_toml build/fuzz/artifacts/crash-...
-# and turn it into a regression test in tests/core/test_config_fuzz_regressions.cc.
+# Fuzzes the parsers: builds the libFuzzer harnesses of tests/fuzz with clang
+# (libFuzzer + ASan + UBSan, build/fuzz) and runs each for SECONDS (default 600):
+#   toml          tests/fuzz/fuzz_toml.cc: the TOML config loader, seeds
+#                 tests/fuzz/corpus/toml and the shipped airframe files;
+#   airframe_xml  tests/fuzz/fuzz_airframe_xml.cc: the Paparazzi airframe
+#                 importer and the merge into an airframe file, seeds
+#                 tests/fuzz/corpus/airframe_xml (valid_*: written by
+#                 `tiltsitter export` from the embedded defaults, a few
+#                 parameter variants and merges; the others hand-made).
+# The contracts they check are at the top of each harness. New inputs go to
+# build/fuzz/corpus/<harness> (the repository corpus is only read); a finding
+# is written to build/fuzz/artifacts/<harness>-... and fails the script once
+# every harness has run. Reproduce one with
+#   build/fuzz/tests/fuzz/fuzz_<harness> build/fuzz/artifacts/<harness>-crash-...
+# and turn it into a regression test (TOML: tests/core/test_config_fuzz_regressions.cc,
+# XML: tests/optim/test_paparazzi_fuzz_regressions.cc).
 # Installs clang and its libFuzzer runtime if missing (not in scripts/setup.sh:
 # users do not need them).
-# Usage: scripts/fuzz.sh [SECONDS]      env: JOBS (default 2), FUZZ_BUILD_DIR
+# Usage: scripts/fuzz.sh [SECONDS [HARNESS...]]   (SECONDS per harness; default: every harness)
+#        env: JOBS (default 2), FUZZ_BUILD_DIR
 set -euo pipefail
 cd "$(dirname "$0")/.."
 DURATION=${1:-600}
 case "$DURATION" in ''|*[!0-9]*|0) echo "fuzz.sh: SECONDS = '$DURATION': must be a whole number > 0" >&2; exit 2;; esac
+[ $# -gt 0 ] && shift
+ALL_HARNESSES=(toml airframe_xml)
+HARNESSES=("$@")
+[ ${#HARNESSES[@]} -eq 0 ] && HARNESSES=("${ALL_HARNESSES[@]}")
+for h in "${HARNESSES[@]}"; do
+  case " ${ALL_HARNESSES[*]} " in
+    *" $h "*) ;;
+    *) echo "fuzz.sh: HARNESS = '$h': must be one of: ${ALL_HARNESSES[*]}" >&2; exit 2;;
+  esac
+done
 JOBS=${JOBS:-2}
 BUILD=${FUZZ_BUILD_DIR:-build/fuzz}
 
@@ -44,33 +63,72 @@ GEN=()  # the generator is chosen once, when the build directory is new
 cmake -S . -B "$BUILD" "${GEN[@]}" -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DTILTSITTER_BUILD_TESTS=OFF -DTILTSITTER_BUILD_PYTHON=OFF \
   -DTILTSITTER_BUILD_BENCH=OFF -DTILTSITTER_SANITIZE=ON -DTILTSITTER_FUZZ=ON >/dev/null
-cmake --build "$BUILD" -j "$JOBS" --target fuzz_toml
+targets=()
+for h in "${HARNESSES[@]}"; do targets+=("fuzz_$h"); done
+cmake --build "$BUILD" -j "$JOBS" --target "${targets[@]}"
 
-# Dictionary: TOML tokens plus every section and key of the shipped airframe file.
-dict="$BUILD/toml.dict"
-{
-  for tok in '=' '[' ']' '[[' ']]' '{' '}' ',' '.' '#' '"' "'" '"""' "'''" '\' '\u00e9' 'true' 'false' \
-             'nan' '+inf' '-inf' '1e308' '-0.0' '0x7f' '0o17' '0b101' '1_000' '1979-05-27T07:32:00Z' '07:32:00' \
-             '_deg' '"calm"' '"custom"' '"paper_outdoor"'; do
-    printf '"%s"\n' "$(printf '%s' "$tok" | sed 's/\\/\\\\/g; s/"/\\"/g')"
-  done
+# One libFuzzer dictionary entry per argument.
+dict_entries() {
+  local tok
+  for tok in "$@"; do printf '"%s"\n' "$(printf '%s' "$tok" | sed 's/\\/\\\\/g; s/"/\\"/g')"; done
+}
+# TOML: tokens plus every section and key of the shipped airframe file.
+toml_dict() {
+  dict_entries '=' '[' ']' '[[' ']]' '{' '}' ',' '.' '#' '"' "'" '"""' "'''" '\' '\u00e9' 'true' 'false' \
+               'nan' '+inf' '-inf' '1e308' '-0.0' '0x7f' '0o17' '0b101' '1_000' '1979-05-27T07:32:00Z' '07:32:00' \
+               '_deg' '"calm"' '"custom"' '"paper_outdoor"'
   sed -n 's/^\[\([a-z_.]*\)\].*/"\1"/p; s/^\([a-z_0-9]*\) *=.*/"\1"/p' experiments/airframes/*.toml | sort -u
-} >"$dict"
+}
+# Airframe XML: markup, numbers, units and actuator names the importer reads,
+# plus every section name, prefix and define name (short and prefixed) of the
+# exported seeds.
+airframe_xml_dict() {
+  dict_entries '<airframe name="a">' '</airframe>' '<firmware name="rotorcraft">' '</firmware>' \
+               '<section name="' '" prefix="' '</section>' '<define name="' '<configure name="' '" value="' '"/>' \
+               '<module name="guidance">' '</module>' ' unit="deg"' ' unit="deg/s"' ' unit="rad"' ' unit="rad/s"' \
+               ' unit="kg"' ' type="string"' '<!--' '-->' '<![CDATA[' ']]>' '<?xml version="1.0"?>' '<?pi x?>' \
+               '<!DOCTYPE airframe [' '<!ENTITY e "1">' ']>' '&e;' '&amp;' '&lt;' '&#48;' '&#x31;' "='" \
+               '{' '}' ', ' 'nan' 'inf' '-inf' '1e308' '1e400' '4.9e-324' '-0' '0x1p3' '9600' \
+               'cosine' 'smoothstep' 'pchip' 'SIMULATOR' 'NPS_' 'ACTUATOR_NAMES' 'NPS_ACTUATOR_NAMES' \
+               'INDI_NUM_ACT' 'tilt_left' 'tilt_right' 'mot_right' 'mot_left' 'ele_left' 'ele_right'
+  awk '/<section /{ p = ""
+                    if (match($0, /prefix="[^"]*"/)) p = substr($0, RSTART + 8, RLENGTH - 9)
+                    if (match($0, /name="[^"]*"/)) print "\"" substr($0, RSTART + 6, RLENGTH - 7) "\""
+                    if (p != "") print "\"" p "\"" }
+       /<(define|configure) /{ if (match($0, /name="[^"]*"/)) { n = substr($0, RSTART + 6, RLENGTH - 7)
+                                                             print "\"" n "\""
+                                                             if (p != "") print "\"" p n "\"" } }
+       /<\/section>/{ p = "" }' tests/fuzz/corpus/airframe_xml/valid_*.xml | sort -u
+}
 
-mkdir -p "$BUILD/corpus/toml" "$BUILD/artifacts"
+mkdir -p "$BUILD/artifacts"
 export ASAN_OPTIONS="halt_on_error=1:detect_leaks=1:detect_stack_use_after_return=1:strict_string_checks=1"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1:report_error_type=1"
-log="$BUILD/fuzz_toml.log"
-echo "fuzz.sh: fuzzing the TOML loader for $DURATION s (log: $log)"
-status=0
-"$BUILD/tests/fuzz/fuzz_toml" -max_total_time="$DURATION" -timeout=10 -rss_limit_mb=2048 -max_len=16384 \
-  -dict="$dict" -artifact_prefix="$BUILD/artifacts/" -print_final_stats=1 \
-  "$BUILD/corpus/toml" tests/fuzz/corpus/toml experiments/airframes >"$log" 2>&1 || status=$?
-grep -E '^#[0-9]+ +(INITED|DONE)|^stat::(number_of_executed_units|average_exec_per_sec|new_units_added|peak_rss_mb)' "$log" || true
-echo "fuzz.sh: corpus $(find "$BUILD/corpus/toml" -type f | wc -l) files in $BUILD/corpus/toml"
-if [ "$status" -ne 0 ]; then
-  grep -E 'contract violation|ERROR: |runtime error|SUMMARY|Test unit written' "$log" | head -20 >&2 || true
-  echo "fuzz.sh: FINDING (exit $status); see $log and $BUILD/artifacts/" >&2
+found=()
+for h in "${HARNESSES[@]}"; do
+  case "$h" in
+    toml) what="the TOML loader"; seeds=(tests/fuzz/corpus/toml experiments/airframes); max_len=16384;;
+    airframe_xml) what="the airframe XML importer and merge"; seeds=(tests/fuzz/corpus/airframe_xml); max_len=32768;;
+  esac
+  dict="$BUILD/$h.dict"
+  "${h}_dict" >"$dict"
+  mkdir -p "$BUILD/corpus/$h"
+  log="$BUILD/fuzz_$h.log"
+  echo "fuzz.sh: fuzzing $what for $DURATION s (log: $log)"
+  status=0
+  "$BUILD/tests/fuzz/fuzz_$h" -max_total_time="$DURATION" -timeout=10 -rss_limit_mb=2048 -max_len="$max_len" \
+    -dict="$dict" -artifact_prefix="$BUILD/artifacts/$h-" -print_final_stats=1 \
+    "$BUILD/corpus/$h" "${seeds[@]}" >"$log" 2>&1 || status=$?
+  grep -E '^#[0-9]+[[:space:]]+(INITED|DONE)|^stat::(number_of_executed_units|average_exec_per_sec|new_units_added|peak_rss_mb)' "$log" || true
+  echo "fuzz.sh: $h corpus $(find "$BUILD/corpus/$h" -type f | wc -l) files in $BUILD/corpus/$h"
+  if [ "$status" -ne 0 ]; then
+    grep -E 'contract violation|ERROR: |runtime error|SUMMARY|Test unit written' "$log" | head -20 >&2 || true
+    echo "fuzz.sh: $h: FINDING (exit $status); see $log and $BUILD/artifacts/" >&2
+    found+=("$h")
+  fi
+done
+if [ ${#found[@]} -gt 0 ]; then
+  echo "fuzz.sh: FINDING in ${found[*]}" >&2
   exit 1
 fi
 echo "fuzz.sh: no finding"

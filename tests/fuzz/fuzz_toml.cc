@@ -15,48 +15,22 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
-#include <cstdio>
-#include <cstdlib>
 #include <string>
 #include <string_view>
-#include <vector>
 
-#include "tiltsitter/model/config_io.h"
-#include "tiltsitter/sim/simulator.h"
+#include "fuzz_util.h"
 
 namespace {
 
 using tiltsitter::ConfigError;
 using tiltsitter::SimConfig;
+using tiltsitter::fuzz::Collect;
+using tiltsitter::fuzz::Values;
 
 constexpr const char* kOrigin = "fuzz.toml";
 
 [[noreturn]] void Finding(const std::string& what, std::string_view detail = {}) {
-  std::fprintf(stderr, "fuzz_toml contract violation: %s\n%.*s\n", what.c_str(), static_cast<int>(detail.size()),
-               detail.data());
-  std::abort();
-}
-
-// Every field value in visit order (reals in SI, integers, choice strings): cheaper than Flatten.
-class Values : public tiltsitter::ParamVisitor {
- public:
-  void BeginSection(std::string_view, std::string_view) override {}
-  void EndSection() override {}
-  void Real(const tiltsitter::FieldSpec& spec, double& v) override { reals.push_back(v / spec.scale); }
-  void Integer(const tiltsitter::FieldSpec&, int& v) override { ints.push_back(v); }
-  void Choice(const tiltsitter::FieldSpec&, std::string& v, std::initializer_list<std::string_view>) override {
-    texts.push_back(v);
-  }
-  void Rule(bool, std::string_view, std::string_view) override {}
-  std::vector<double> reals;  // file units (degrees for _deg keys)
-  std::vector<int> ints;
-  std::vector<std::string> texts;
-};
-
-Values Collect(SimConfig& c) {
-  Values v;
-  c.Visit(v);
-  return v;
+  tiltsitter::fuzz::Finding("fuzz_toml", what, detail);
 }
 
 // Bitwise equality (the unchanged-on-error check).
