@@ -44,3 +44,13 @@ if(_envs_tests)
   target_link_libraries(envs_tests PRIVATE tiltsitter::envs GTest::gtest_main)
   gtest_discover_tests(envs_tests DISCOVERY_TIMEOUT 60)
 endif()
+
+# Determinism suite: same seed -> bitwise the same flight log, env trajectories
+# (any thread count, vector env = single envs) and tuner history; every
+# tests/determinism/*.cc (helpers from tests/envs and tests/optim).
+file(GLOB _determinism_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/determinism/*.cc)
+if(_determinism_tests)
+  add_executable(determinism_tests ${_determinism_tests})
+  target_link_libraries(determinism_tests PRIVATE tiltsitter::envs tiltsitter::optim GTest::gtest_main)
+  gtest_discover_tests(determinism_tests DISCOVERY_TIMEOUT 60)
+endif()

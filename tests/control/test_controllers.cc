@@ -408,20 +408,6 @@ TEST(FlightLoop, ClimbDescentTreBeatsElevonOnly) {
   EXPECT_EQ(tre.saturation_elevon, 0.0);
 }
 
-TEST(FlightLoop, SameSeedSameLogBitwise) {
-  const auto a = Fly("pivot_takeoff", "tre", 11, "paper_outdoor");
-  const auto b = Fly("pivot_takeoff", "tre", 11, "paper_outdoor");
-  ASSERT_EQ(a.log.rows(), b.log.rows());
-  ASSERT_EQ(a.log.names, b.log.names);
-  for (size_t i = 0; i < a.log.columns.size(); ++i)
-    for (size_t k = 0; k < a.log.rows(); ++k) {
-      const double x = a.log.columns[i][k], y = b.log.columns[i][k];
-      ASSERT_TRUE((std::isnan(x) && std::isnan(y)) || x == y) << a.log.names[i] << " row " << k;
-    }
-  const auto c = Fly("pivot_takeoff", "tre", 12, "paper_outdoor");
-  EXPECT_NE(a.log.columns[a.log.column("pitch")], c.log.columns[c.log.column("pitch")]);
-}
-
 TEST(FlightLoop, UnknownScenarioNamesTheChoices) {
   try {
     MakeScenario("loop_the_loop");

@@ -102,87 +102,17 @@ TEST_P(ModeTask, MakesStepsStaysInBoundsAndRejectsBadActions) {
   RecordProperty("episodes", episodes);
 }
 
-struct Trace {
-  std::vector<float> obs;
-  std::vector<double> reward;
-  std::vector<std::uint8_t> done;
-};
-
-bool BitwiseEqual(const Trace& a, const Trace& b) {
-  return a.obs.size() == b.obs.size() && a.reward.size() == b.reward.size() && !a.obs.empty() &&
-         std::memcmp(a.obs.data(), b.obs.data(), a.obs.size() * sizeof(float)) == 0 &&
-         std::memcmp(a.reward.data(), b.reward.data(), a.reward.size() * sizeof(double)) == 0 && a.done == b.done;
-}
-
-constexpr int kEnvs = 4;
-constexpr int kSteps = 250;
-
-// Actions: a hover-ish bias plus noise, so episodes last a while but still end.
-std::vector<float> Actions(int dim, std::uint64_t seed) {
-  ActionStream s(seed);
-  std::vector<float> a(static_cast<std::size_t>(kSteps) * kEnvs * dim);
-  for (auto& x : a) x = 0.5f * s.Next();
-  return a;
-}
-
-Trace RunVector(const EnvConfig& c, int threads, const std::vector<float>& actions) {
-  VectorEnv venv(c, kEnvs, threads);
-  std::vector<std::uint64_t> seeds(kEnvs);
-  for (int i = 0; i < kEnvs; ++i) seeds[i] = 500 + i;
-  venv.Reset(seeds.data(), nullptr);
-  Trace t;
-  const int n_act = kEnvs * venv.action_dim();
-  for (int k = 0; k < kSteps; ++k) {
-    venv.Step(actions.data() + static_cast<std::size_t>(k) * n_act);
-    const VectorBuffers& b = venv.buffers(venv.current());
-    t.obs.insert(t.obs.end(), b.obs.begin(), b.obs.end());
-    t.reward.insert(t.reward.end(), b.reward.begin(), b.reward.end());
-    for (int i = 0; i < kEnvs; ++i) t.done.push_back(b.terminated[i] || b.truncated[i]);
-  }
-  return t;
-}
-
-Trace RunSingles(const EnvConfig& c, const std::vector<float>& actions) {
-  std::vector<std::unique_ptr<Env>> envs;
-  for (int i = 0; i < kEnvs; ++i) {
-    envs.push_back(std::make_unique<Env>(c));
-    envs[i]->Seed(500 + i);
-  }
-  const int obs_dim = envs[0]->observation_dim(), act_dim = envs[0]->action_dim();
-  std::vector<float> obs(obs_dim);
-  for (auto& e : envs) e->Reset(obs.data());
-  std::vector<bool> pending(kEnvs, false);
-  Trace t;
-  for (int k = 0; k < kSteps; ++k) {
-    for (int i = 0; i < kEnvs; ++i) {
-      double reward = 0.0;
-      bool done = false;
-      if (pending[i]) {
-        envs[i]->Reset(obs.data());
-        pending[i] = false;
-      } else {
-        const StepResult r =
-            envs[i]->Step(actions.data() + (static_cast<std::size_t>(k) * kEnvs + i) * act_dim, obs.data());
-        reward = r.reward;
-        done = pending[i] = r.terminated || r.truncated;
-      }
-      t.obs.insert(t.obs.end(), obs.begin(), obs.end());
-      t.reward.push_back(reward);
-      t.done.push_back(done);
-    }
-  }
-  return t;
-}
+// 4 envs seeded 500.., 250 steps; actions a hover-ish bias plus noise, so episodes last a while but still end.
+constexpr testing::TraceSpec kSpec{4, 250, 500};
 
 TEST_P(ModeTask, VectorIsIdenticalForOneAndTwoThreadsAndToSingleEnvs) {
   const auto& [mode, task] = GetParam();
   EnvConfig c = ModeConfig(task, mode);
   c.sim.wind = WindPreset("paper_outdoor");  // turbulence and gusts: the wind streams matter too
-  const std::vector<float> actions = Actions(ExpectedDim(mode), 77);
-  const Trace t1 = RunVector(c, 1, actions);
-  const Trace t2 = RunVector(c, 2, actions);
-  EXPECT_TRUE(BitwiseEqual(t1, t2));
-  EXPECT_TRUE(BitwiseEqual(t1, RunSingles(c, actions)));
+  const std::vector<float> actions = testing::StreamActions(kSpec, ExpectedDim(mode), 77, 0.5f);
+  const testing::Trace t1 = testing::RunVector(c, kSpec, 1, actions);
+  EXPECT_TRUE(testing::BitwiseEqual(t1, testing::RunVector(c, kSpec, 2, actions)));
+  EXPECT_TRUE(testing::BitwiseEqual(t1, testing::RunSingles(c, kSpec, actions)));
   // Different seeds give different trajectories.
   std::vector<std::uint64_t> seeds = {1, 2};
   VectorEnv v(c, 2, 2);

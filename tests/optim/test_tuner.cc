@@ -1,6 +1,6 @@
 // Tests of the tuner: sweep validation, parameter spaces, the objective's
-// normalisation and penalties, the thread pool, thread-count independence
-// and resuming from a recorded history.
+// normalisation and penalties, the thread pool and resuming from a recorded
+// history (thread-count independence: the determinism suite, tests/determinism).
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -12,24 +12,15 @@
 #include "tiltsitter/optim/space.h"
 #include "tiltsitter/optim/thread_pool.h"
 #include "tiltsitter/optim/tuner.h"
+#include "tuner_test_util.h"
 
 using namespace tiltsitter;
 using namespace tiltsitter::optim;
+using tiltsitter::optim::testing::ExpectSameRecords;
+using tiltsitter::optim::testing::RunSweep;
+using tiltsitter::optim::testing::SmallSweep;
 
 namespace {
-
-// A small sweep: two pivot gains, the pivot take-off cut to 4 s, 2 seeds.
-std::string SmallSweep(const std::string& algorithm = "LN_BOBYQA", int maxeval = 5, const std::string& extra = "") {
-  return "[sweep]\n"
-         "algorithm = \"" + algorithm + "\"\n"
-         "maxeval = " + std::to_string(maxeval) + "\n"
-         "tuning_seeds = [1, 2]\n"
-         "heldout_seeds = [7]\n" + extra +
-         "[params.k1]\npath = \"controller.pivot.k1\"\nlower = 1.0\nupper = 9.0\nscale = \"log\"\n"
-         "[params.k2]\npath = \"controller.pivot.k2\"\nlower = 4.0\nupper = 20.0\n"
-         "[scenarios.pivot_takeoff]\n"
-         "metrics = { overshoot_deg = 1.0, handover_time = 1.0, pos_error_rms = 1.0 }\n";
-}
 
 // Expects LoadSweep to fail with a message containing every string of `parts`.
 void ExpectSweepError(const std::string& text, std::initializer_list<std::string> parts) {
@@ -178,44 +169,6 @@ TEST(Objective, BaselineCostsOneAndFailuresAreFiniteAndGraded) {
   // Every baseline flight failing: no normalisation possible, a clear error.
   Objective obj2(SimConfig{}, {sc}, {}, P);
   EXPECT_THROW(obj2.SetBaseline({failed_late, failed_late}, 2), ConfigError);
-}
-
-namespace {
-
-std::vector<EvalRecord> RunSweep(const std::string& text, int threads, TuneResult* out,
-                                 const std::vector<EvalRecord>& history = {}) {
-  Tuner t(LoadSweep(text, "small.toml"), threads);
-  t.Baseline();
-  std::vector<EvalRecord> recs;
-  *out = t.Run(history, [&](const EvalRecord& r) { recs.push_back(r); });
-  return recs;
-}
-
-void ExpectSameRecords(const std::vector<EvalRecord>& a, const std::vector<EvalRecord>& b) {
-  ASSERT_EQ(a.size(), b.size());
-  for (size_t i = 0; i < a.size(); ++i) {
-    EXPECT_EQ(a[i].start, b[i].start);
-    EXPECT_EQ(a[i].eval, b[i].eval);
-    EXPECT_EQ(a[i].x, b[i].x) << i;
-    EXPECT_EQ(a[i].result.cost, b[i].result.cost) << i;  // bitwise
-    EXPECT_EQ(a[i].result.scenario_means, b[i].result.scenario_means) << i;
-    EXPECT_EQ(a[i].result.constraints, b[i].result.constraints) << i;
-  }
-}
-
-}  // namespace
-
-TEST(Tuner, HistoryIsIdenticalForOneAndTwoThreads) {
-  TuneResult r1, r2;
-  const auto h1 = RunSweep(SmallSweep("LN_BOBYQA", 4), 1, &r1);
-  const auto h2 = RunSweep(SmallSweep("LN_BOBYQA", 4), 2, &r2);
-  ASSERT_EQ(h1.size(), 4u);
-  ExpectSameRecords(h1, h2);
-  EXPECT_EQ(r1.best_x, r2.best_x);
-  // The first evaluation is the initial point = the baseline: cost exactly 1.
-  EXPECT_EQ(h1[0].result.cost, 1.0);
-  // The optimiser moved: not every point is the same.
-  EXPECT_NE(h1[0].x, h1[1].x);
 }
 
 TEST(Tuner, ResumeReplaysTheHistoryAndEndsWhereAFullRunEnds) {
