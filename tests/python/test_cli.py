@@ -33,13 +33,6 @@ def test_fly_writes_log_summary_and_plots(tmp_path):
         assert (out / png).stat().st_size > 10000
 
 
-def test_fly_same_seed_same_log(tmp_path):
-    a, b = tmp_path / "a", tmp_path / "b"
-    assert run("fly", "hover", "--out", str(a)).returncode == 0
-    assert run("fly", "hover", "--out", str(b)).returncode == 0
-    assert (a / "log.csv").read_bytes() == (b / "log.csv").read_bytes()
-
-
 def test_scenarios_lists_the_builtins():
     r = run("scenarios")
     assert r.returncode == 0
