@@ -3,13 +3,10 @@
 // corpus and on the inputs tests/fuzz/fuzz_toml found (scripts/fuzz.sh).
 #include <gtest/gtest.h>
 
-#include <algorithm>
-#include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
 
+#include "../fuzz/corpus_test_util.h"
 #include "tiltsitter/model/config_io.h"
 #include "tiltsitter/sim/simulator.h"
 
@@ -30,17 +27,7 @@ std::string Load(const std::string& text, const std::string& origin = "f.toml") 
   return "";
 }
 
-// Every line of a ConfigError starts with the origin (one problem per line).
-void ExpectEveryLineNames(const std::string& msg, const std::string& origin) {
-  std::istringstream lines(msg);
-  std::string line;
-  int n = 0;
-  while (std::getline(lines, line)) {
-    ++n;
-    EXPECT_EQ(line.rfind(origin, 0), 0u) << "line " << n << " of:\n" << msg;
-  }
-  EXPECT_GT(n, 0);
-}
+using testing::ExpectEveryLineNames;
 
 void ExpectError(const std::string& text, const std::string& fragment) {
   const std::string msg = Load(text);
@@ -50,27 +37,7 @@ void ExpectError(const std::string& text, const std::string& fragment) {
 }
 
 TEST(ConfigFuzzRegressions, SeedCorpusKeepsTheContract) {
-  std::vector<std::filesystem::path> files;
-  for (const auto& e : std::filesystem::directory_iterator(kCorpusDir)) {
-    if (e.is_regular_file()) files.push_back(e.path());
-  }
-  std::sort(files.begin(), files.end());
-  ASSERT_GE(files.size(), 10u) << kCorpusDir;
-  int valid = 0, invalid = 0;
-  for (const auto& path : files) {
-    const std::string name = path.filename().string();
-    const std::string msg = Load(ReadTextFile(path.string()), path.string());
-    if (name.rfind("valid_", 0) == 0) {
-      EXPECT_EQ(msg, "") << name;
-      ++valid;
-    } else if (name.rfind("invalid_", 0) == 0) {
-      EXPECT_NE(msg, "") << name << " was accepted";
-      ++invalid;
-    }
-    if (!msg.empty()) ExpectEveryLineNames(msg, path.string());
-  }
-  EXPECT_GE(valid, 3);
-  EXPECT_GE(invalid, 5);
+  testing::ExpectSeedCorpusContract(kCorpusDir, Load, 3, 5);
 }
 
 // Each invalid seed fails for the reason it was written for.
@@ -94,11 +61,7 @@ TEST(ConfigFuzzRegressions, InvalidSeedsFailForTheirReason) {
       {"invalid_deep_nesting.toml", "TOML syntax error"},
       {"invalid_bad_utf8.toml", ":3:1: TOML syntax error: non-ASCII character outside a comment"},
   };
-  for (const auto& [file, fragment] : expected) {
-    const std::string path = kCorpusDir + "/" + file;
-    const std::string msg = Load(ReadTextFile(path), path);
-    EXPECT_NE(msg.find(fragment), std::string::npos) << file << ":\n" << msg;
-  }
+  testing::ExpectSeedsFailFor(kCorpusDir, Load, expected);
 }
 
 // toml++ 3.3 asserted (or, with clang -DNDEBUG, assumed) that a key follows

@@ -5,11 +5,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <filesystem>
-#include <sstream>
 #include <string>
 #include <vector>
 
+#include "../fuzz/corpus_test_util.h"
 #include "tiltsitter/model/config_io.h"
 #include "tiltsitter/optim/paparazzi.h"
 
@@ -39,17 +38,7 @@ std::string Merge(const std::string& xml, const SimConfig& cfg, std::string* mer
   return "";
 }
 
-// Every line of a ConfigError starts with the origin (one problem per line).
-void ExpectEveryLineNames(const std::string& msg, const std::string& origin) {
-  std::istringstream lines(msg);
-  std::string line;
-  int n = 0;
-  while (std::getline(lines, line)) {
-    ++n;
-    EXPECT_EQ(line.rfind(origin, 0), 0u) << "line " << n << " of:\n" << msg;
-  }
-  EXPECT_GT(n, 0);
-}
+using tiltsitter::testing::ExpectEveryLineNames;
 
 int LineOf(const std::string& text, const std::string& needle) {
   const size_t at = text.find(needle);
@@ -66,30 +55,12 @@ std::string Edited(const std::string& from, const std::string& to) {
 }
 
 TEST(PaparazziFuzzRegressions, SeedCorpusKeepsTheContract) {
-  std::vector<std::filesystem::path> files;
-  for (const auto& e : std::filesystem::directory_iterator(kCorpusDir))
-    if (e.is_regular_file()) files.push_back(e.path());
-  std::sort(files.begin(), files.end());
-  ASSERT_GE(files.size(), 20u) << kCorpusDir;
-  int valid = 0, invalid = 0;
-  for (const auto& path : files) {
-    const std::string name = path.filename().string();
-    const std::string text = ReadTextFile(path.string());
-    const std::string msg = Import(text, path.string());
-    if (name.rfind("valid_", 0) == 0) {
-      EXPECT_EQ(msg, "") << name;
-      ++valid;
-    } else if (name.rfind("invalid_", 0) == 0) {
-      EXPECT_NE(msg, "") << name << " was imported";
-      ++invalid;
-    }
-    if (!msg.empty()) ExpectEveryLineNames(msg, path.string());
-    // The merge of the defaults: a document, or an error naming the file.
-    const std::string merge_msg = Merge(text, SimConfig{});
-    if (!merge_msg.empty()) ExpectEveryLineNames(merge_msg, "f.xml");
-  }
-  EXPECT_GE(valid, 10);
-  EXPECT_GE(invalid, 20);
+  // The merge of the defaults into every seed: a document, or an error naming the file.
+  auto merge = [](const std::string& text) {
+    const std::string msg = Merge(text, SimConfig{});
+    if (!msg.empty()) ExpectEveryLineNames(msg, "f.xml");
+  };
+  tiltsitter::testing::ExpectSeedCorpusContract(kCorpusDir, Import, 10, 20, merge);
 }
 
 // Each invalid seed fails for the reason it was written for.
@@ -130,11 +101,7 @@ TEST(PaparazziFuzzRegressions, InvalidSeedsFailForTheirReason) {
       {"invalid_empty.xml", ":1: malformed XML: No document element found"},
       {"invalid_deep_nesting.xml", ": missing section"},
   };
-  for (const auto& [file, fragment] : expected) {
-    const std::string path = kCorpusDir + "/" + file;
-    const std::string msg = Import(ReadTextFile(path), path);
-    EXPECT_NE(msg.find(fragment), std::string::npos) << file << ":\n" << msg;
-  }
+  tiltsitter::testing::ExpectSeedsFailFor(kCorpusDir, Import, expected);
 }
 
 // Found by the fuzzer (seed invalid_max_tilt_rule.xml): a value that breaks a
@@ -251,17 +218,22 @@ TEST(PaparazziFuzzRegressions, MergeOpensASelfClosingRootAndHandlesNamelessDefin
   EXPECT_NE(merged.find("<define value=\"0.4561\"/>"), std::string::npos) << merged;
 }
 
-// A <configure> named like the pchip knot define was taken for it by the
-// length check and then missing for the read (an empty optional dereferenced).
-TEST(PaparazziFuzzRegressions, ConfigureIsNotTakenForAScheduleDefine) {
+// The export of a pchip tilt curve with the start of its knot pitch define replaced by `to`.
+const std::string kKnotPitch = "<define name=\"TILT_KNOT_PITCH_DEG\"";
+std::string PchipExportWith(const std::string& to) {
   SimConfig c;
   c.controller.schedule.tilt.shape = "pchip";
   std::string xml = ExportAirframeXml(c);
-  const std::string from = "<define name=\"TILT_KNOT_PITCH_DEG\"";
-  const size_t p = xml.find(from);
-  ASSERT_NE(p, std::string::npos);
-  xml.replace(p, from.size(), "<configure name=\"TILT_KNOT_PITCH_DEG\"");
-  const std::string msg = Import(xml);
+  EXPECT_EQ(Import(xml), "");
+  const size_t p = xml.find(kKnotPitch);
+  EXPECT_NE(p, std::string::npos);
+  return p == std::string::npos ? xml : xml.replace(p, kKnotPitch.size(), to);
+}
+
+// A <configure> named like the pchip knot define was taken for it by the
+// length check and then missing for the read (an empty optional dereferenced).
+TEST(PaparazziFuzzRegressions, ConfigureIsNotTakenForAScheduleDefine) {
+  const std::string msg = Import(PchipExportWith("<configure name=\"TILT_KNOT_PITCH_DEG\""));
   EXPECT_NE(msg.find("f.xml: define WEIGHT_SCHEDULE_TILT_KNOT_PITCH_DEG missing for the pchip shape"), std::string::npos)
       << msg;
 }
@@ -270,17 +242,10 @@ TEST(PaparazziFuzzRegressions, ConfigureIsNotTakenForAScheduleDefine) {
 // importer converted deg -> rad twice (without the table in the file the wrong
 // curve was imported silently; with it, the error blamed the table).
 TEST(PaparazziFuzzRegressions, KnotPitchesTakeNoUnitAttribute) {
-  SimConfig c;
-  c.controller.schedule.tilt.shape = "pchip";
-  std::string xml = ExportAirframeXml(c);
-  const std::string from = "<define name=\"TILT_KNOT_PITCH_DEG\"";
-  const size_t p = xml.find(from);
-  ASSERT_NE(p, std::string::npos);
-  xml.insert(p + from.size(), " unit=\"deg\"");
-  ASSERT_EQ(Import(ExportAirframeXml(c)), "");
+  const std::string xml = PchipExportWith(kKnotPitch + " unit=\"deg\"");
   const std::string msg = Import(xml);
   ExpectEveryLineNames(msg, "f.xml");
-  EXPECT_NE(msg.find("f.xml:" + std::to_string(LineOf(xml, from)) +
+  EXPECT_NE(msg.find("f.xml:" + std::to_string(LineOf(xml, kKnotPitch)) +
                      ": define WEIGHT_SCHEDULE_TILT_KNOT_PITCH_DEG unit=\"deg\": the knot pitches are in deg by the name"),
             std::string::npos)
       << msg;
