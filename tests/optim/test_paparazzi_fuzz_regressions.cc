@@ -87,6 +87,8 @@ TEST(PaparazziFuzzRegressions, InvalidSeedsFailForTheirReason) {
       {"invalid_negative_mass.xml", "CTRL_EFF_CALC_MASS value -1: must be > 0"},
       {"invalid_descend_positive.xml", "NAV_DESCEND_VSPEED value 0.8: must be < 0"},
       {"invalid_pivot_gain_alone.xml", "PIVOT_GAIN_THETA and STABILIZATION_INDI_PIVOT_GAIN_Q: both or neither"},
+      {"invalid_pivot_gain_out_of_range.xml", ":30: define STABILIZATION_INDI_PIVOT_GAIN_THETA value 11: must be in [0, 10]"},
+      {"invalid_takeoff_cutoff.xml", ":33: define STABILIZATION_INDI_TAKEOFF_CUTOFF_Q value 300: must be in (0, 250) Hz"},
       {"invalid_shape.xml", "WEIGHT_SCHEDULE_TILT_SHAPE value \"sigmoid\": must be one of"},
       {"invalid_schedule_table_mismatch.xml", "WEIGHT_SCHEDULE_TILT element 0 = 0.5: does not match"},
       {"invalid_schedule_n.xml", "WEIGHT_SCHEDULE_N value 3: must be 61"},

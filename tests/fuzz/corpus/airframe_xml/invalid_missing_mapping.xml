@@ -29,7 +29,7 @@
     <define name="WLS_WU" value="{0.001, 0.001, 0.001, 0.001, 1, 1}"/> <!-- WLS input weights at hover (tilt and elevon entries scheduled by the table below) -->
     <define name="PIVOT_GAIN_THETA" value="0.4432848"/> <!-- pivot pitch-error gain I' k1 k2, N m/rad -->
     <define name="PIVOT_GAIN_Q" value="0.19209008"/> <!-- pivot pitch-rate gain I' (k1 + k2), N m s/rad -->
-    <define name="PIVOT_GAIN_I" value="0"/> <!-- pivot integral gain: not used -->
+    <define name="PIVOT_GAIN_I" value="0"/> <!-- pivot integral gain: 0 in the paper's law -->
     <define name="L1" value="0.23"/> <!-- tilt axis -> tail, m -->
     <define name="L2" value="0.16"/> <!-- CG -> tail, m -->
     <define name="WEIGHT_T" value="8.56"/> <!-- pivot thrust scale, N -->
