@@ -11,9 +11,11 @@
 //    XML and a C header, and its XML export imports again to the same
 //    firmware values;
 //  - merging parameters (the defaults, and the imported ones) into the input
-//    gives a document in which every exported value is present with the
-//    exported value (checked on the tree, independently of the merge's own
-//    bookkeeping), and merging the same parameters again changes nothing.
+//    gives a document in which every exported value is present: with the
+//    exported value, or with its original text where the parameters mean the
+//    same as the file (its own import on top of them, exported: docs/
+//    paparazzi.md, Merge); checked on the tree, independently of the merge's
+//    own bookkeeping; merging the same parameters again changes nothing.
 // A violation aborts, which libFuzzer records as a crash with its input.
 #include <pugixml.hpp>
 
@@ -117,7 +119,7 @@ struct Element {
 std::multimap<std::string, Element> ElementsOf(const std::string& xml) {
   pugi::xml_document doc;
   if (!doc.load_buffer(xml.data(), xml.size(), pugi::parse_default, pugi::encoding_utf8))
-    Finding("merged document does not parse", xml);
+    Finding("a merged (or merge input) document does not parse", xml);
   std::multimap<std::string, Element> out;
   std::vector<pugi::xml_node> stack = {doc.child("airframe")};
   while (!stack.empty()) {
@@ -142,7 +144,14 @@ std::multimap<std::string, Element> ElementsOf(const std::string& xml) {
 void MergeAndCheck(const std::string& xml, const SimConfig& cfg, const char* what) {
   pz::MergeResult m;
   if (!Attempt(what, kOrigin, [&] { m = pz::MergeAirframe(xml, kOrigin, cfg); })) return;
-  const auto elements = ElementsOf(m.text);
+  const auto elements = ElementsOf(m.text), original = ElementsOf(xml);
+  // The file's own meaning for these parameters; a define that means the same keeps its text.
+  std::map<std::string, pz::FirmwareDefine> meant;
+  try {
+    meant = DefinesOf(pz::ImportAirframe(xml, kOrigin, cfg).config);
+  } catch (const ConfigError&) {
+    meant.clear();  // not this aircraft's file: every value is exported
+  }
   bool has_firmware = false;
   {
     pugi::xml_document doc;
@@ -151,11 +160,24 @@ void MergeAndCheck(const std::string& xml, const SimConfig& cfg, const char* wha
   }
   for (const auto& d : pz::FirmwareDefines(cfg)) {
     const auto [b, e] = elements.equal_range(d.name);
+    std::vector<std::string> kept;  // original value texts when the file means the same
+    if (const auto m = meant.find(d.name); m != meant.end() && m->second.configure == d.configure &&
+                                           m->second.values == d.values && m->second.text == d.text &&
+                                           m->second.unit == d.unit) {
+      const auto [ob, oe] = original.equal_range(d.name);
+      for (auto it = ob; it != oe; ++it)
+        if (it->second.configure == d.configure) kept.push_back(it->second.value);
+    }
     int seen = 0;
     for (auto it = b; it != e; ++it) {
       const Element& el = it->second;
       if (el.configure != d.configure) continue;
       ++seen;
+      if (!kept.empty()) {
+        if (seen > static_cast<int>(kept.size()) || el.value != kept[seen - 1])
+          Finding(std::string(what) + ": a define that means the same was rewritten", d.name + " = \"" + el.value + "\"");
+        continue;
+      }
       const std::string where = d.name + " = \"" + el.value + "\" unit \"" + el.unit + "\"";
       if (d.values.empty()) {
         if (Trim(el.value) != d.text) Finding(std::string(what) + ": merged text value differs", where + " vs " + d.text);
