@@ -5,8 +5,9 @@
         mode, random actions, 2 threads, next-step autoreset), RSS of this
         process sampled --samples times;
   sweep a --sweep-evals evaluation sweep: `tiltsitter tune` on a one-seed
-        pivot take-off sweep (LN_SBPLX over k1, k2) in a child process, whose
-        RSS is sampled once a second.
+        pivot take-off sweep (LN_SBPLX over k1, k2, multi-start: one start per
+        100 evaluations, no tolerance stop, so every evaluation is flown) in a
+        child process, whose RSS is sampled once a second.
 Prints start / end / peak RSS and the growth per step (or per evaluation),
 and writes them as JSON to --out (default soak.json). The issue's full soak:
 
@@ -66,7 +67,9 @@ SWEEP = """# soak: a long sweep of cheap evaluations (one pivot take-off each)
 name = "soak"
 description = "soak: pivot gains, one seed"
 algorithm = "LN_SBPLX"
-maxeval = {evals}
+maxeval = {per_start}
+starts = {starts}
+xtol_rel = 0
 tuning_seeds = [1]
 heldout_seeds = [2]
 
@@ -91,11 +94,16 @@ metrics = {{ overshoot_deg = 1.0, handover_time = 1.0 }}
 def soak_sweep(evals: int, threads: int) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         sweep = Path(tmp) / "soak.toml"
-        sweep.write_text(SWEEP.format(evals=evals))
+        # Multi-start with no tolerance stop, so the sweep runs all `evals` evaluations.
+        starts = max(1, evals // 100)
+        sweep.write_text(SWEEP.format(per_start=max(1, evals // starts), starts=starts))
         out = Path(tmp) / "out"
         cmd = [sys.executable, "-m", "tiltsitter", "tune", str(sweep), "--out", str(out), "--threads", str(threads)]
         t0 = time.perf_counter()
-        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        # stderr (the progress bar) to a file: an unread pipe would fill and stall the sweep.
+        err_path = Path(tmp) / "tune.stderr"
+        err_file = open(err_path, "w")
+        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err_file, text=True)
         trace = []
         while proc.poll() is None:
             try:
@@ -104,7 +112,8 @@ def soak_sweep(evals: int, threads: int) -> dict:
             except (FileNotFoundError, ProcessLookupError, RuntimeError):
                 pass
             time.sleep(1.0)
-        err = proc.stderr.read()
+        err_file.close()
+        err = err_path.read_text()
         if proc.returncode != 0:
             raise SystemExit(f"soak: tune failed (exit {proc.returncode}):\n{err[-2000:]}")
         n = sum(1 for _ in open(out / "history.csv")) - 1
