@@ -8,7 +8,7 @@
 Needs the optional extra: pip install .[rl]  (stable-baselines3, torch CPU).
 
 Hyperparameters (defaults below): 16 envs x 256 steps per rollout (4096
-samples), 10 epochs of minibatches of 1024, lr 3e-4, gamma 0.995, GAE 0.95,
+samples), 10 epochs of minibatches of 1024, lr 3e-4, gamma 0.998, GAE 0.95,
 clip 0.2, entropy 0, a 2 x 128 tanh MLP for policy and value, observations
 and rewards normalised by VecNormalize. The policy commands body rates and
 specific thrust ("rates" mode, flown by the INDI inner loop at 500 Hz; no
@@ -16,18 +16,17 @@ baseline position loop helps it); --action-mode actuators trains on the six
 actuators instead. The episode is the Hover task's 10 s in calm air,
 started within 1 m of the target.
 
-Expected result (measured on the 2-core machine, rates mode, 25 min each,
-shared with builds): gamma 0.995 (the default): 3.7 M steps, the mean
-training-episode return rises from the random policy's -520 (it leaves the
-10 m arena after about 3 s) to about +710 (full 10 s episodes); the final
-evaluation (deterministic policy, 10 calm episodes started exactly 1 m from
-the target, task option reset_distance) gives a position RMS of 0.53 m on
-average (0.32-1.08 m per episode, 6 of 10 under 0.5 m, all 10 survive);
-gamma 0.99: 2.15 M steps, +706, RMS 0.80 m (0.28-2.24, 7 of 10 under 0.5 m);
-random policy 4.51 m, no episode survives. The slow episodes converge and then
-drift off. A policy that hovers on the target for the whole 10 s earns about
-900. The budget is 30 min; --max-minutes stops a run early. The smoke mode
-only checks the pipeline.
+Expected result (rates mode): gamma 0.998 and 6.8 M steps (the defaults; 27
+min on the idle 2-core machine): the mean training-episode return rises from
+the random policy's -520 (it leaves the 10 m arena after about 3 s) to about
++560; the final evaluation (deterministic policy, 10 calm episodes of 10 s
+started exactly 1 m from the target, task option reset_distance) gives a
+position RMS of 0.43 m on average (0.35-0.52 m per episode, all 10 survive),
+against 4.51 m for random actions (no episode survives). Shorter horizons
+did worse in 25 min on a shared machine: gamma 0.995, 3.7 M steps: 0.53 m
+(0.32-1.08); gamma 0.99, 2.15 M steps: 0.80 m (0.28-2.24; slow episodes
+converge, then drift off). The budget is 30 min; --max-minutes stops a run
+early. The smoke mode only checks the pipeline.
 """
 from __future__ import annotations
 
@@ -45,13 +44,13 @@ import tiltsitter  # noqa: F401  registers the envs
 def parse_args(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--smoke", action="store_true", help="tiny run (4096 steps) for tests")
-    p.add_argument("--timesteps", type=float, default=3.7e6, help="total env steps (default 3.7e6: the documented run)")
+    p.add_argument("--timesteps", type=float, default=6.8e6, help="total env steps (default 6.8e6: the documented run)")
     p.add_argument("--num-envs", type=int, default=16)
     p.add_argument("--num-threads", type=int, default=2)
     p.add_argument("--n-steps", type=int, default=256, help="rollout length per env")
     p.add_argument("--batch-size", type=int, default=1024)
     p.add_argument("--lr", type=float, default=3e-4)
-    p.add_argument("--gamma", type=float, default=0.995, help="discount per 10 ms env step")
+    p.add_argument("--gamma", type=float, default=0.998, help="discount per 10 ms env step")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--wind", default="calm")
     p.add_argument("--action-mode", default="rates", help="action mode (default rates: body rates + thrust)")
