@@ -168,5 +168,185 @@ TEST(Aero, AdvanceRatioReducesThrust) {
   EXPECT_LT(m.RotorThrust(3.0, 20.0), m.RotorThrust(3.0, 10.0));
 }
 
+
+// Slipstream geometry by hand, independent of AeroModel: hub, mid-chord point
+// behind the rotor, development and contraction of the jet at the wing.
+struct HandWake {
+  Vector3d n, hub, rel;  // thrust axis, disk centre, mid-chord point - hub
+  double R, d, v_s, radius;
+};
+HandWake WakeByHand(const Airframe& a, int k, double tilt, double vi, double v_ax) {
+  HandWake h;
+  const double side = k == 0 ? -1.0 : 1.0;
+  h.n = Vector3d(-std::sin(tilt), 0, -std::cos(tilt));
+  h.hub = Vector3d(0, side * a.rotor.arm_y, -a.rotor.arm_z) + a.rotor.disk_offset * h.n;
+  const Vector3d mid(0, side * a.rotor.arm_y, -a.mass.cg_from_le + 0.5 * a.wing.ChordAt(a.rotor.arm_y));
+  h.rel = mid - h.hub;
+  h.R = 0.5 * a.rotor.diameter;
+  h.d = std::max(0.0, -h.rel.dot(h.n));
+  h.v_s = vi * (1 + h.d / std::hypot(h.d, h.R));
+  const double v_in = std::max(0.0, v_ax);
+  h.radius = h.R * std::sqrt((v_in + vi) / (v_in + h.v_s)) * a.aero.wash_span_factor;
+  return h;
+}
+
+// Transit time of the air from the disk to the distance s_end behind it along
+// the rotor axis, at v_ax + v(s), v(s) = v_i (1 + s / sqrt(s^2 + R^2)): Simpson, 20000 steps.
+double TransitByHand(double s_end, double v_ax, double vi, double R) {
+  constexpr int kN = 20000;
+  double t = 0;
+  for (int i = 0; i <= kN; ++i) {
+    const double x = s_end * i / kN, wgt = (i == 0 || i == kN) ? 1 : (i % 2 ? 4 : 2);
+    t += wgt / (v_ax + vi * (1 + x / std::hypot(x, R)));
+  }
+  return t * s_end / (3.0 * kN);
+}
+
+// Distance of p from the infinite line through o along the unit vector e.
+double LineDistance(const Vector3d& p, const Vector3d& o, const Vector3d& e) {
+  const Vector3d r = p - o;
+  return (r - r.dot(e) * e).norm();
+}
+
+// Without a free stream the slipstream runs along the rotor axis: the wash
+// axis is exactly -n and the immersion is that of the mid-chord point's
+// distance from the rotor axis, for any tilt.
+TEST(Aero, WakeInHoverFollowsTheRotorAxis) {
+  Airframe a;
+  AeroModel m(a);
+  for (double tilt : {-1.1, -0.4, 0.0, 0.2, 0.7, 63.0 * kDegToRad}) {
+    for (double t : {0.4, kHoverThrust, 4.0}) {
+      AeroDiagnostics diag;
+      m.Compute(BodyState{}, {tilt, -0.5 * tilt, t, 0.8 * t, 0.1, -0.2}, {}, Vector3d::Zero(), {}, &diag);
+      for (int k = 0; k < 2; ++k) {
+        const RotorDiagnostics& r = diag.rotors[k];
+        const HandWake h = WakeByHand(a, k, k == 0 ? tilt : -0.5 * tilt, r.induced_velocity, 0.0);
+        for (int i = 0; i < 3; ++i) EXPECT_EQ(r.wash_axis_B[i], -r.axis_B[i]);
+        EXPECT_EQ(r.wash_y, (k == 0 ? -1 : 1) * a.rotor.arm_y);
+        const double dist = LineDistance(h.rel + h.hub, h.hub, -h.n);
+        EXPECT_NEAR(r.wash_immersion, std::max(0.0, 1 - dist * dist / (h.radius * h.radius)), 1e-12)
+            << "tilt " << tilt << " thrust " << t;
+      }
+    }
+  }
+}
+
+// Forward flight along the chord at 15 m/s with the rotors tilted 63 deg (the
+// wind tunnel): the free stream sweeps the slipstream back along the chord.
+// The air leaving the disk centre moves along -n at v_ax + v(s) and edgewise
+// with the free stream, so the axis from the hub to where the jet reaches the
+// wing station d turns from -n by atan(|v_edge| / (v_ax + v_bar)), v_bar =
+// d / t_d - v_ax, t_d the transit time (here a 20000-step Simpson sum).
+TEST(Aero, WakeSweptBackByTheFreeStream) {
+  Airframe a;
+  AeroModel m(a);
+  const double tilt = 63.0 * kDegToRad;
+  BodyState s;
+  s.v_W = Vector3d(0, 0, -15.0);  // nose first: the flow runs along +z_B, leading edge to trailing edge
+  AeroDiagnostics diag;
+  m.Compute(s, {tilt, tilt, 1.5, 1.5, 0, 0}, {}, Vector3d::Zero(), {}, &diag);
+  for (int k = 0; k < 2; ++k) {
+    const RotorDiagnostics& r = diag.rotors[k];
+    const double vi = r.induced_velocity;
+    ASSERT_GT(vi, 0.5);
+    const Vector3d n(-std::sin(tilt), 0, -std::cos(tilt));
+    const double v_ax = s.v_W.dot(n);  // air arriving at the disk from the front
+    const double v_edge = (s.v_W - v_ax * n).norm();
+    const HandWake h = WakeByHand(a, k, tilt, vi, v_ax);
+    const double t_d = TransitByHand(h.d, v_ax, vi, h.R);
+    const double v_bar = h.d / t_d - v_ax;
+    EXPECT_GT(v_bar, vi);     // the jet accelerates between the disk and the wing
+    EXPECT_LT(v_bar, h.v_s);
+    const double expected = std::atan(v_edge / (v_ax + v_bar));
+    const Vector3d e = r.wash_axis_B;
+    EXPECT_NEAR(e.norm(), 1.0, 1e-12);
+    EXPECT_NEAR(e.y(), 0.0, 1e-12);
+    EXPECT_NEAR(std::acos(std::min(1.0, e.dot(-n))), expected, 1e-5);
+    EXPECT_GT(e.z(), -n.z());  // turned towards the trailing edge, the free stream's direction
+    EXPECT_GT(expected, 40 * kDegToRad);
+    // The undeflected axis misses the mid-chord by more than the slipstream
+    // radius; the swept axis passes it within the radius, as computed by hand.
+    const Vector3d mid = h.hub + h.rel;
+    EXPECT_GT(LineDistance(mid, h.hub, -n), h.radius);
+    const double dist = LineDistance(mid, h.hub, e);
+    ASSERT_LT(dist, h.radius);
+    EXPECT_NEAR(r.wash_immersion, 1 - dist * dist / (h.radius * h.radius), 1e-12);
+    // The strip the swept axis crosses is washed: its flow gets the jet along -n.
+    const double side = k == 0 ? -1.0 : 1.0;
+    bool washed = false;
+    for (const StripDiagnostics& st : diag.strips) {
+      if (std::abs(st.y - side * a.rotor.arm_y) < 0.5 * h.radius) {
+        EXPECT_GT(st.washed_fraction, 0.0) << "strip at y = " << st.y;
+        EXPECT_NE(st.alpha_washed, st.alpha);
+        washed = true;
+      }
+    }
+    EXPECT_TRUE(washed);
+  }
+}
+
+// Upright in a crossflow: along the span it moves the slipstream along the
+// span by the whole transit, V t_d; normal to the wing (x_B) it does not move
+// it (only the components in the wing plane sweep the slipstream).
+TEST(Aero, WakeInCrossflow) {
+  Airframe a;
+  AeroModel m(a);
+  for (double v : {-6.7, 4.0}) {
+    for (int across = 0; across < 2; ++across) {  // 0: normal to the wing, 1: along the span
+      BodyState s;
+      s.v_W = across == 0 ? Vector3d(-v, 0, 0) : Vector3d(0, -v, 0);  // free stream +v along x_B or y_B
+      AeroDiagnostics diag;
+      m.Compute(s, {0, 0, kHoverThrust, kHoverThrust, 0, 0}, {}, Vector3d::Zero(), {}, &diag);
+      for (int k = 0; k < 2; ++k) {
+        const RotorDiagnostics& r = diag.rotors[k];
+        const double vi = r.induced_velocity;
+        const HandWake h = WakeByHand(a, k, 0.0, vi, 0.0);
+        const double side = k == 0 ? -1.0 : 1.0;
+        if (across == 0) {
+          EXPECT_NEAR((r.wash_axis_B + h.n).norm(), 0.0, 1e-12) << v;
+          EXPECT_EQ(r.wash_y, side * a.rotor.arm_y);
+        } else {
+          const double t_d = TransitByHand(h.d, 0.0, vi, h.R);
+          // The model's 4-point transit quadrature is within 1e-4 of the Simpson sum here.
+          EXPECT_NEAR(r.wash_y, side * a.rotor.arm_y + v * t_d, 1e-4 * std::abs(v * t_d)) << v;
+        }
+        EXPECT_NEAR(r.wash_immersion, 1.0, 1e-12);  // centred on the chord line
+      }
+    }
+  }
+}
+
+// Steep descent: the free stream blows the wake forward through the disk
+// (v_ax + v_i < 0, windmill state), away from the wing. No strip is washed,
+// with or without edgewise flow, although the mid-chord point lies on the
+// infinite rotor axis.
+TEST(Aero, WakeBlownForwardDoesNotWashTheWing) {
+  Airframe a;
+  AeroModel m(a);
+  for (double v_edge : {0.0, 3.0}) {
+    BodyState s;
+    s.v_W = Vector3d(v_edge, 0, 20.0);  // tail first, along the thrust axis
+    const ActuatorVector u{0, 0, kHoverThrust, kHoverThrust, 0.3, -0.3};
+    AeroDiagnostics diag;
+    const Wrench w = m.Compute(s, u, {}, Vector3d::Zero(), {}, &diag);
+    ForceOptions dry;
+    dry.propwash = false;
+    const Wrench w_dry = m.Compute(s, u, {}, Vector3d::Zero(), dry);
+    for (int k = 0; k < 2; ++k) {
+      const RotorDiagnostics& r = diag.rotors[k];
+      ASSERT_GT(r.induced_velocity, 0.0);
+      ASSERT_LT(-20.0 + r.induced_velocity, 0.0);  // v_ax = -20 m/s along n = -z_B
+      const HandWake h = WakeByHand(a, k, 0.0, r.induced_velocity, -20.0);
+      EXPECT_LT(LineDistance(h.hub + h.rel, h.hub, -h.n), 1e-12);
+      EXPECT_EQ(r.wash_immersion, 0.0);
+    }
+    for (const StripDiagnostics& st : diag.strips) EXPECT_EQ(st.washed_fraction, 0.0);
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_EQ(w.force_B[i], w_dry.force_B[i]) << "edge " << v_edge;
+      EXPECT_EQ(w.torque_B[i], w_dry.torque_B[i]) << "edge " << v_edge;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace tiltsitter

@@ -224,13 +224,29 @@ Wrench AeroModel::Compute(const BodyState& body, const ActuatorVector& act, cons
     const double vi = InducedVelocity(T, rho, A, v_ax, v_edge);
     // Slipstream at the wing, evaluated once per rotor at the mid-chord behind
     // the rotor: development (induced velocity grows from v_i at the disk
-    // towards 2 v_i), contraction (mass conservation) and how far the tilted
-    // slipstream axis passes from the wing (it leaves the wing at large tilt).
+    // towards 2 v_i), contraction (mass conservation) and where the slipstream
+    // passes the wing. The induced velocity stays along the rotor axis (-n,
+    // momentum theory), but the jet is convected by the free stream: the air
+    // leaving the disk centre moves along -n at v_ax + v(s) (s: distance along
+    // -n) and with the free stream across the axis. It reaches the wing's
+    // station s = d after the transit time t_d = int_0^d ds / (v_ax + v(s)),
+    // so the straight slipstream axis from the hub to that point is the
+    // resultant of the free stream and the jet at v_bar = d / t_d - v_ax, the
+    // transit-time mean of the developing jet (between v_i at the disk, the
+    // classical wake skew, and v_s at the wing). Only the free stream's
+    // components in the wing plane (chordwise z_B, spanwise y_B) move the
+    // slipstream here; its component normal to the wing is left out (over the
+    // chord the wing stops it; ahead of the leading edge it is not modelled).
+    // In hover the axis is -n. Flow reversed through the disk (v_ax + v_i <= 0,
+    // windmill state: the wake is blown forward) or a wing upstream of the
+    // swept axis leaves the wing unwashed.
     Wash& wk = wash[k];
     wk.y = side * rp.arm_y;
     wk.dir_B = -n;
     wk.hub_B = hub;
     wk.speed = vi;
+    Vector3d axis = wk.dir_B;
+    double immersion_scale = 1.0;
     if (vi > 0) {
       const Vector3d p_mid(0, wk.y, rotor_mid_chord_z_);
       const Vector3d rel = p_mid - hub;
@@ -238,13 +254,50 @@ Wrench AeroModel::Compute(const BodyState& body, const ActuatorVector& act, cons
       const double v_s = vi * (1 + d / std::sqrt(d * d + R * R));
       const double v_in = std::max(0.0, v_ax);
       wk.radius = R * std::sqrt((v_in + vi) / (v_in + v_s)) * a_.aero.wash_span_factor;
-      const double dist = (rel - rel.dot(wk.dir_B) * wk.dir_B).norm();
-      wk.perp2 = dist * dist;
-      wk.immersion = std::max(0.0, 1.0 - wk.perp2 / (wk.radius * wk.radius));
       wk.speed_at_wing = v_s;
+      if (v_ax + vi <= 0) {
+        immersion_scale = 0.0;  // the wake is blown forward, away from the wing
+      } else if (v_edge > 1e-9) {
+        // Transit time from the disk to the station s_end along -n, 4-point
+        // Gauss-Legendre (smooth integrand, the jet speed grows over ~R).
+        auto transit = [&](double s_end) {
+          static constexpr double kX[4] = {-0.8611363115940526, -0.3399810435848563, 0.3399810435848563,
+                                           0.8611363115940526};
+          static constexpr double kW[4] = {0.3478548451374538, 0.6521451548625461, 0.6521451548625461,
+                                           0.3478548451374538};
+          double sum = 0;
+          for (int q = 0; q < 4; ++q) {
+            const double sq = 0.5 * s_end * (1 + kX[q]);
+            sum += kW[q] / (v_ax + vi * (1 + sq / std::sqrt(sq * sq + R * R)));
+          }
+          return 0.5 * s_end * sum;
+        };
+        Vector3d v_free = -v_hub;  // free stream at the hub, relative to the aircraft
+        v_free.x() = 0.0;          // in the wing plane
+        const double v_bar = d > 1e-9 ? d / transit(d) - v_ax : vi;  // limit d -> 0: v_i
+        const Vector3d resultant = v_free + v_bar * wk.dir_B;
+        const double norm = resultant.norm();
+        if (norm > 1e-9) {
+          axis = resultant / norm;
+        } else {
+          immersion_scale = 0.0;
+        }
+      }
+      // Closest approach of the axis ray (from the hub) to the spanwise line
+      // through the mid-chords: the spanwise offset moves the slipstream's
+      // centre along the span, the rest is its distance off the chord line.
+      // With the axis in the x-z plane this is the point-to-axis distance.
+      const Vector3d axis_xz(axis.x(), 0.0, axis.z());
+      const double xz2 = 1.0 - axis.y() * axis.y();
+      if (xz2 < 1e-12) immersion_scale = 0.0;  // the wake runs along the span, off the chord line
+      const double t = xz2 < 1e-12 ? 0.0 : std::max(0.0, rel.dot(axis_xz) / xz2);
+      wk.y += t * axis.y();
+      const double dist = (rel - t * axis_xz).norm();
+      wk.perp2 = dist * dist;
+      wk.immersion = immersion_scale * std::max(0.0, 1.0 - wk.perp2 / (wk.radius * wk.radius));
     }
     if (diag) {
-      diag->rotors[k] = {T, omega, vi, 0.0, n, hub};
+      diag->rotors[k] = {T, omega, vi, 0.0, n, hub, axis, wk.y, wk.immersion};
     }
   }
 

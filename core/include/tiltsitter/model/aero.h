@@ -60,6 +60,9 @@ struct RotorDiagnostics {
   double wash_radius = 0;      // m, slipstream radius at the wing
   Vector3d axis_B = Vector3d::Zero();  // thrust direction
   Vector3d hub_B = Vector3d::Zero();   // disk centre from CG
+  Vector3d wash_axis_B = Vector3d::Zero();  // unit slipstream axis from the hub (-axis_B, swept by the free stream)
+  double wash_y = 0;           // m, spanwise centre of the slipstream at the wing
+  double wash_immersion = 0;   // -, 1 - (distance of the mid-chord from the slipstream axis / radius)^2, >= 0
 };
 
 struct StripDiagnostics {
