@@ -201,9 +201,9 @@ class WindTunnel(Experiment):
             rows.append(claim_row(
                 self.name, f"roll, throttle {thr:.0%}: elevon more effective than tilt",
                 "elevon > tilt at every deflection", ours, all(wins),
-                "at 63 deg tilt the model's slipstream leaves the wing, so the wing no longer cancels the "
-                "tilted thrust; the real wash, bent back over the wing by the 15 m/s stream, keeps "
-                "cancelling it (wake deflection is not modelled)."))
+                f"at {', '.join(lost)} deg the tilt's roll moment exceeds the elevon's: the wing in the "
+                "slipstream (swept back over it by the 15 m/s stream) cancels less of the tilted thrust's side "
+                "force than in the paper's tunnel."))
         plt = _mpl()
         fig, axes = plt.subplots(1, 2, figsize=(11, 5.2))
         colors = {0.0: "tab:blue", 0.3: "tab:orange", 0.5: "tab:green", 0.7: "tab:red"}
@@ -476,6 +476,9 @@ class ClimbDescent(Experiment):
                 fr.append(float(_sat_elevon(log)[m].mean()) if m.any() else 0.0)
             desc_sat[v] = _mean(fr)
         done = {v: sum(r["summary"]["success"] for r in rs[v]) for v in rs}
+        # Seeds whose flight reached the descent leg (a crash in the climb or the hover leaves none).
+        reached = {v: sum(bool(((r["log"]["leg"] == 3) & (r["log"]["phase"] == PHASE_FLIGHT)).any()) for r in rs[v])
+                   for v in rs}
         n = len(self.seeds())
         reversed_why = ("in reversed flow the model's elevons keep only reversed_flap_factor of their effect and "
                         "the E-tailsitter's descent ends on the ground, so its error covers the whole divergence "
@@ -483,30 +486,41 @@ class ClimbDescent(Experiment):
         better = ("the simulated aircraft tracks the vertical path better than the flight test: our error is "
                   "measured on the true position while the paper's includes its GPS error, and the north_4 "
                   "turbulence (sigma_u 0.4 m/s) is an estimate, not a measured value.")
+        e_weak = "its hover elevon effectiveness is half the flight-test value (docs/model.md)."
+        e_lost = (f"the model's E-tailsitter crashes before the descent on {n - reached['e']}/{n} seeds: "
+                  + e_weak)
+        e_climb_why = (better if not err["e"]["climb"] > PAPER["climb_E"] else
+                       e_lost if reached["e"] < n else
+                       "the model's E-tailsitter tracks the climb worse than the flight test: " + e_weak)
         rows = [
             number_row(self.name, "TRE mean position error, climb", PAPER["climb_TRE"], err["tre"]["climb"], "m",
                        better),
             number_row(self.name, "TRE mean position error, descent", PAPER["descent_TRE"], err["tre"]["descent"], "m",
                        better),
-            number_row(self.name, "E mean position error, climb", PAPER["climb_E"], err["e"]["climb"], "m", better),
+            number_row(self.name, "E mean position error, climb", PAPER["climb_E"], err["e"]["climb"], "m",
+                       e_climb_why),
             number_row(self.name, "E mean position error, descent", PAPER["descent_E"], err["e"]["descent"], "m",
-                       reversed_why),
+                       reversed_why if reached["e"] else e_lost),
             claim_row(self.name, "descent: TRE tracks better than E",
                       f"E / TRE = {PAPER['descent_E'] / PAPER['descent_TRE']:.1f}",
                       f"E / TRE = {err['e']['descent'] / err['tre']['descent']:.1f}",
-                      err["tre"]["descent"] < err["e"]["descent"], "the E-tailsitter tracks the descent better."),
+                      err["tre"]["descent"] < err["e"]["descent"],
+                      "the E-tailsitter tracks the descent better." if reached["e"]
+                      else "no E-tailsitter flight reached the descent: " + e_lost),
             claim_row(self.name, "elevon saturation in descent: E saturates, TRE does not",
                       "E yes, TRE none",
                       f"E {100 * desc_sat['e']:.1f} %, TRE {100 * desc_sat['tre']:.1f} % of descent steps",
                       desc_sat["e"] > 0 and desc_sat["tre"] == 0.0,
                       "the TRE also saturates an elevon in descent." if desc_sat["tre"] > 0
-                      else "the E-tailsitter does not saturate its elevons in descent."),
+                      else ("the E-tailsitter does not saturate its elevons in descent." if reached["e"]
+                            else "no E-tailsitter flight reached the descent: " + e_lost)),
             claim_row(self.name, "E completes the climb and descent", "yes (2.7 m off the path)",
                       f"{done['e']}/{n} seeds", done["e"] == n,
-                      "the model's E-tailsitter loses the descent to elevon saturation and hits the ground "
-                      "instead of drifting 2.7 m: the model's hover elevon effectiveness is half the flight-test "
-                      "value (6.5 vs 13.1 (rad/s^2)/rad per elevon, docs/model.md), so it has less margin than "
-                      "the real aircraft.", done["e"] / n),
+                      (e_lost if reached["e"] < n else
+                       "the model's E-tailsitter loses the descent to elevon saturation and hits the ground "
+                       "instead of drifting 2.7 m: the model's hover elevon effectiveness is half the flight-test "
+                       "value (6.5 vs 13.1 (rad/s^2)/rad per elevon, docs/model.md), so it has less margin than "
+                       "the real aircraft."), done["e"] / n),
             claim_row(self.name, "TRE completes the climb and descent", "yes", f"{done['tre']}/{n} seeds",
                       done["tre"] == n, "the TRE failed on some seeds.", done["tre"] / n),
         ]
@@ -828,10 +842,9 @@ class Roll(Experiment):
         sat = {v: ff[v]["saturation_tilt"] + (ff[v]["saturation_elevon"] if v == "tre" else 0.0) for v in rs}
         ratio = ff["tr"]["roll_error_mean_deg"] / ff["tre"]["roll_error_mean_deg"]
         why = ("in this model tilt alone banks the aircraft nearly as well as tilt + elevons: the TR reaches its "
-               "tilt limit more often (next row) but its error stays close to the TRE's. The model's slipstream "
-               "leaves the wing at large tilt, so the wing stops cancelling the tilted thrust's roll moment (the "
-               "windtunnel roll rows at 63 deg), which leaves tilt more roll authority than the paper's tunnel "
-               "shows.")
+               "tilt limit more often (next row) but its error stays close to the TRE's. The wing in the swept-back "
+               "slipstream cancels only part of the tilted thrust's roll moment (the windtunnel roll rows), which "
+               "leaves tilt more roll authority than the paper's TR has.")
         rows = [
             claim_row(self.name, "roll tracking error in forward flight: TR worse than TRE",
                       "TR lacks roll authority",
