@@ -19,4 +19,4 @@ add_library(tiltsitter::core ALIAS tiltsitter_core)
 target_include_directories(tiltsitter_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(tiltsitter_core PUBLIC Eigen3::Eigen PkgConfig::BULLET PRIVATE tomlplusplus::tomlplusplus)
 # errno is never read: sqrt and friends compile to single instructions (results unchanged).
-target_compile_options(tiltsitter_core PRIVATE -fno-math-errno)
+target_compile_options(tiltsitter_core PRIVATE -fno-math-errno -fno-trapping-math)

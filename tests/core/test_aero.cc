@@ -153,6 +153,74 @@ TEST(Aero, FlapShiftEqualsRotatedAngle) {
   }
 }
 
+// The wing's wrench (evaluated as one vectorised batch of sections) equals the
+// sum over the strips, recomputed here from the airframe's geometry, of the
+// scalar Section() at each strip's angle of attack: flow from the rigid-body
+// motion, elevon shifts up to beyond the series range of the flap's sincos
+// (1 rad), a strip at rest in the air, and reversed flow.
+TEST(Aero, WingWrenchIsTheSumOfItsSections) {
+  Airframe a;
+  a.aero.flap_efficiency = 1.5;  // shifts up to 0.91 x the deflection: some beyond 1 rad
+  const AeroModel m(a);
+  const double ar = a.wing.aspect_ratio();
+  const double E = a.wing.elevon_chord_ratio;
+  const int n = a.wing.strips_per_half;
+  const double half = 0.5 * a.wing.span;
+  ForceOptions wing_only;
+  wing_only.propwash = false;
+  wing_only.rotor_aero = false;
+  wing_only.rotor_torques = false;
+  struct Case {
+    Vector3d v_W, w_B;
+    EulerZXY euler;
+    double elevon_L, elevon_R;
+  };
+  const Case cases[] = {
+      {{0, 0, -16}, {0, 0, 0}, {0, -1.4, 0}, 0.2, -0.3},            // cruise
+      {{3, -1, 2}, {0.5, -2, 1}, {0.3, -0.7, 0.4}, 1.1, -0.9},      // tumbling, large deflections
+      {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 1.5, -1.5},                 // at rest: no force at all
+      {{0, 0, 0}, {0, 0, 4}, {0, 0, 0}, 0.4, 0.4},                  // yaw rate: tips move, root at rest
+      {{0, 0, 12}, {0.2, 0.1, 0}, {0, -1.5, 0}, -0.6, 0.7},         // flying backwards (reversed flow)
+  };
+  for (const Case& c : cases) {
+    BodyState s;
+    s.q_WB = QuatFromEulerZXY(c.euler);
+    s.v_W = c.v_W;
+    s.w_B = c.w_B;
+    const ActuatorVector u{0, 0, 0, 0, c.elevon_L, c.elevon_R};
+    AeroDiagnostics diag;
+    const Wrench got = m.Compute(s, u, {}, Vector3d::Zero(), wing_only, &diag);
+    const Vector3d v_air_B = s.q_WB.conjugate() * s.v_W;
+    Vector3d force = Vector3d::Zero(), torque = Vector3d::Zero();
+    for (int side = 0; side < 2; ++side) {
+      for (int i = 0; i < n; ++i) {
+        const double y0 = half * i / n, y1 = half * (i + 1) / n, yc = 0.5 * (y0 + y1), width = y1 - y0;
+        const double y = side == 0 ? -yc : yc;
+        const double chord = a.wing.ChordAt(yc);
+        const Vector3d r(0, y, -a.mass.cg_from_le + 0.25 * chord);
+        const Vector3d flow = -(v_air_B + s.w_B.cross(r));
+        const double in_elevon =
+            std::max(0.0, std::min(y1, a.wing.elevon_y_outer) - std::max(y0, a.wing.elevon_y_inner)) / width;
+        const double shift = -FlapTau(E) * a.aero.flap_efficiency * (side == 0 ? c.elevon_L : c.elevon_R) * in_elevon;
+        const double alpha = std::atan2(-flow.x(), flow.z());
+        const SectionCoefficients sc = Section(a.aero, m.lift_slope(), ar, alpha, shift, FlapMomentRatio(E));
+        const double q = 0.5 * a.aero.air_density * (flow.x() * flow.x() + flow.z() * flow.z());
+        const Vector3d lift_dir(-std::cos(alpha), 0, -std::sin(alpha)), drag_dir(-std::sin(alpha), 0, std::cos(alpha));
+        const Vector3d f = q * chord * width * (sc.cl * lift_dir + sc.cd * drag_dir);
+        force += f;
+        torque += r.cross(f) + Vector3d(0, q * chord * chord * width * sc.cm, 0);
+      }
+    }
+    const double scale = 1e-12 * (1 + force.norm());
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(got.force_B[k], force[k], scale) << "force " << k << " case " << (&c - cases);
+      EXPECT_NEAR(diag.wing.force_B[k], force[k], scale);
+      EXPECT_NEAR(got.torque_B[k], torque[k], scale) << "torque " << k << " case " << (&c - cases);
+    }
+    if (c.v_W.isZero() && c.w_B.isZero()) EXPECT_EQ(got.force_B.norm(), 0.0);
+  }
+}
+
 TEST(Aero, FlapThinAirfoil) {
   // 25 % flap: tau = 1 - (theta - sin theta)/pi with cos theta = -0.5.
   EXPECT_NEAR(FlapTau(0.25), 1 - (2 * kPi / 3 - std::sqrt(3) / 2) / kPi, 1e-12);

@@ -49,41 +49,78 @@ SectionConstants::SectionConstants(const AeroParams& p, double lift_slope, doubl
 
 namespace {
 // 1 / (1 + x^n) for x = t2 * inv_ref (a squared half-angle tangent ratio), n = 2 * half_exponent.
+// HE > 0 fixes half_exponent at compile time (the same multiplications, unrolled).
+// p * b^E by binary powering (E known at compile time: no loop left for the vectoriser).
+template <int E>
+double PowBySquaring(double b, double p) {
+  if constexpr (E == 0) {
+    return p;
+  } else {
+    return PowBySquaring<(E >> 1)>(b * b, (E & 1) ? p * b : p);
+  }
+}
+
+template <int HE>
 double BlendWeight(double t2, double inv_ref, int half_exponent) {
   const double r = t2 * inv_ref;
-  double p = 1.0, b = r;
-  for (int e = half_exponent; e > 0; e >>= 1) {
-    if (e & 1) p *= b;
-    b *= b;
+  double p = 1.0;
+  if constexpr (HE > 0) {
+    p = PowBySquaring<HE>(r, 1.0);
+  } else {
+    double b = r;
+    for (int e = half_exponent; e > 0; e >>= 1) {  // the same multiplications as PowBySquaring
+      if (e & 1) p *= b;
+      b *= b;
+    }
   }
   return 1.0 / (1.0 + p);
 }
-}  // namespace
 
-// Angles enter through their half-angle tangent, tan(alpha/2) = sin / (1 + cos):
-// smooth over the whole circle, ~alpha near 0, infinite at 180 deg, so the
-// forward attached branch vanishes in reversed flow (and vice versa) without
-// any atan2 in the inner loop. The linear lift a * alpha becomes a * 2 tan(alpha/2)
-// (0.4 % more than linear at the 12 deg stall angle).
-SectionCoefficients SectionFast(const SectionConstants& k, double ca, double sa, double flap_shift) {
-  // Elevon: full effect with flow from the leading edge, mostly lost in reversed flow.
-  const double fwd = 0.5 * (1 + ca);
-  const double shift = flap_shift * (fwd + (1 - fwd) * k.rev_flap);
-  double cae = ca, sae = sa;
-  if (shift != 0.0) {
-    const double cs = std::cos(shift), ss = std::sin(shift);
-    cae = ca * cs - sa * ss;
-    sae = sa * cs + ca * ss;
+// Cosine and sine of a flap's angle shift x. |x| <= 1 rad (every real
+// deflection: |x| <= tau * flap_efficiency * max_elevon, about 0.34 rad by
+// default): Taylor series to x^18 / x^17, truncation below 1e-17 and within
+// an ulp or two of the library; beyond that, the library.
+constexpr double kFlapSeriesLimit = 1.0;
+inline void FlapSinCosSeries(double x, double& s, double& c) {
+  const double x2 = x * x;
+  s = x * (1 + x2 * (-1.0 / 6 + x2 * (1.0 / 120 + x2 * (-1.0 / 5040 + x2 * (1.0 / 362880 + x2 * (-1.0 / 39916800 +
+      x2 * (1.0 / 6227020800.0 + x2 * (-1.0 / 1307674368000.0 + x2 * (1.0 / 355687428096000.0)))))))));
+  c = 1 + x2 * (-1.0 / 2 + x2 * (1.0 / 24 + x2 * (-1.0 / 720 + x2 * (1.0 / 40320 + x2 * (-1.0 / 3628800 +
+      x2 * (1.0 / 479001600 + x2 * (-1.0 / 87178291200.0 + x2 * (1.0 / 20922789888000.0 +
+      x2 * (-1.0 / 6402373705728000.0)))))))));
+}
+inline void FlapSinCos(double x, double& s, double& c) {
+  if (std::abs(x) <= kFlapSeriesLimit) {
+    FlapSinCosSeries(x, s, c);
+  } else {
+    s = std::sin(x);
+    c = std::cos(x);
   }
+}
+
+// The flap's effective angle shift: full with flow from the leading edge, mostly lost in reversed flow.
+double EffectiveShift(const SectionConstants& k, double ca, double flap_shift) {
+  const double fwd = 0.5 * (1 + ca);
+  return flap_shift * (fwd + (1 - fwd) * k.rev_flap);
+}
+
+// The section at the flap-rotated flow angle (cosine cae, sine sae) with the
+// effective shift `shift`. Branch-free (selects only), so that loops over it vectorise.
+template <int HE>
+SectionCoefficients SectionRotated(const SectionConstants& k, double cae, double sae, double shift) {
   constexpr double kTiny = 1e-12;
   const double one_p = 1 + cae, one_m = 1 - cae;
-  const double inv_p = one_p < kTiny ? 0.0 : 1.0 / one_p;
-  const double inv_m = one_m < kTiny ? 0.0 : 1.0 / one_m;
+  const bool front = !(one_p < kTiny), back = !(one_m < kTiny);  // away from 180 / 0 deg
+  // Every value is computed on both sides of a test and multiplied by 0 or 1
+  // (exact), so the compiler needs no branch.
+  const double is_front = front ? 1.0 : 0.0, is_back = back ? 1.0 : 0.0;
+  const double inv_p = is_front * (1.0 / std::max(one_p, kTiny));
+  const double inv_m = is_back * (1.0 / std::max(one_m, kTiny));
   // Forward attached branch.
-  const double wf = one_p < kTiny ? 0.0 : BlendWeight(one_m * inv_p, k.inv_stall_t2, k.half_exponent);
+  const double wf = is_front * BlendWeight<HE>(one_m * inv_p, k.inv_stall_t2, k.half_exponent);
   const double cl_f = k.a * 2 * sae * inv_p;
   // Reversed attached branch (trailing edge first), angle from the reversed chord.
-  const double wr = one_m < kTiny ? 0.0 : (1 - wf) * BlendWeight(one_p * inv_m, k.inv_rev_stall_t2, k.half_exponent);
+  const double wr = is_back * ((1 - wf) * BlendWeight<HE>(one_p * inv_m, k.inv_rev_stall_t2, k.half_exponent));
   const double cl_r = -k.rev_lift * k.a * 2 * sae * inv_m;
   // Flat-plate branch.
   const double wp = 1 - wf - wr;
@@ -99,6 +136,80 @@ SectionCoefficients SectionFast(const SectionConstants& k, double ca, double sa,
   // Attached-flow flap lift increment acts aft of c/4.
   c.cm -= wf * k.flap_moment_ratio * k.a * shift;
   return c;
+}
+
+// Section forces of many strips at once, as a struct of arrays: every stage is
+// a plain loop the compiler vectorises. Each element goes through exactly the
+// operations of SectionFast and the strip force, so the result does not
+// depend on how many elements are evaluated together.
+struct SectionBatch {
+  static constexpr int kMaxJobs = 3 * 2 * 64;  // every strip (strips_per_half <= 64) free + in two slipstreams
+
+  void Set(int i, double flow_x, double flow_z, double flap, double c) {
+    ux[i] = flow_x;
+    uz[i] = flow_z;
+    flap_shift[i] = flap;
+    chord[i] = c;
+  }
+
+  // Force (fx, fz along x_B, z_B) and pitching moment per metre of span and
+  // dynamic pressure q of elements [0, n), for air density rho.
+  void Evaluate(const SectionConstants& k, double rho, int n) {
+    for (int i = 0; i < n; ++i) {  // flow angle and the flap's shift
+      const double V2 = ux[i] * ux[i] + uz[i] * uz[i];
+      const bool moving = V2 >= 1e-12;
+      const double inv_v = 1.0 / std::sqrt(moving ? V2 : 1.0);
+      ca[i] = uz[i] * inv_v;
+      sa[i] = -ux[i] * inv_v;
+      shift[i] = EffectiveShift(k, ca[i], flap_shift[i]);
+      q[i] = moving ? 0.5 * rho * V2 : 0.0;
+    }
+    // The flap as a rotation of the flow angle: FlapSinCos, the series for all
+    // (vectorised), then the rare large shifts again with the library.
+    for (int i = 0; i < n; ++i) FlapSinCosSeries(shift[i], ss[i], cs[i]);
+    for (int i = 0; i < n; ++i) {
+      if (!(std::abs(shift[i]) <= kFlapSeriesLimit)) FlapSinCos(shift[i], ss[i], cs[i]);
+    }
+    for (int i = 0; i < n; ++i) {
+      cae[i] = ca[i] * cs[i] - sa[i] * ss[i];
+      sae[i] = sa[i] * cs[i] + ca[i] * ss[i];
+    }
+    if (k.half_exponent == 4) {
+      Forces<4>(k, n);
+    } else {
+      Forces<0>(k, n);
+    }
+  }
+
+  double ux[kMaxJobs], uz[kMaxJobs], flap_shift[kMaxJobs], chord[kMaxJobs];  // inputs
+  double fx[kMaxJobs], fz[kMaxJobs], m[kMaxJobs], q[kMaxJobs];               // outputs
+
+ private:
+  template <int HE>
+  void Forces(const SectionConstants& k, int n) {
+    for (int i = 0; i < n; ++i) {
+      const SectionCoefficients c = SectionRotated<HE>(k, cae[i], sae[i], shift[i]);
+      // Drag along the flow (-sa, 0, ca), lift normal to it (-ca, 0, -sa).
+      const double qc = q[i] * chord[i];
+      fx[i] = qc * (c.cl * -ca[i] + c.cd * -sa[i]);
+      fz[i] = qc * (c.cl * -sa[i] + c.cd * ca[i]);
+      m[i] = qc * chord[i] * c.cm;
+    }
+  }
+  double ca[kMaxJobs], sa[kMaxJobs], shift[kMaxJobs], cs[kMaxJobs], ss[kMaxJobs], cae[kMaxJobs], sae[kMaxJobs];
+};
+}  // namespace
+
+// Angles enter through their half-angle tangent, tan(alpha/2) = sin / (1 + cos):
+// smooth over the whole circle, ~alpha near 0, infinite at 180 deg, so the
+// forward attached branch vanishes in reversed flow (and vice versa) without
+// any atan2 in the inner loop. The linear lift a * alpha becomes a * 2 tan(alpha/2)
+// (0.4 % more than linear at the 12 deg stall angle).
+SectionCoefficients SectionFast(const SectionConstants& k, double ca, double sa, double flap_shift) {
+  const double shift = EffectiveShift(k, ca, flap_shift);
+  double ss, cs;
+  FlapSinCos(shift, ss, cs);
+  return SectionRotated<0>(k, ca * cs - sa * ss, sa * cs + ca * ss, shift);
 }
 
 double InducedVelocity(double T, double rho, double A, double v_ax, double v_edge) {
@@ -250,71 +361,86 @@ Wrench AeroModel::Compute(const BodyState& body, const ActuatorVector& act, cons
 
   if (opt.wing) {
     const auto& ap = a_.aero;
+    const int ns = static_cast<int>(strips_.size());
     if (diag) diag->strips.resize(strips_.size());
-    for (size_t j = 0; j < strips_.size(); ++j) {
+    // Gather: one section evaluation ("job") per strip in the free stream
+    // (jobs 0..ns-1), then one per strip and slipstream that washes it.
+    SectionBatch b;  // uninitialised scratch on the stack
+    struct Washed {
+      int strip;
+      double fraction;  // span fraction of the strip inside the slipstream
+      double weight;    // fraction x momentum-turning factor
+    };
+    std::array<Washed, SectionBatch::kMaxJobs> washed;
+    int nw = 0;
+    for (int j = 0; j < ns; ++j) {
       const Strip& s = strips_[j];
-      const Vector3d r(0, s.y, s.z_qc);
-      const Vector3d u = -(v_air_B + w.cross(r));  // flow relative to the strip
+      // Flow relative to the strip at its quarter chord, -(v_air_B + w x r), r = (0, y, z_qc).
+      const double ux = -(v_air_B.x() + (w.y() * s.z_qc - w.z() * s.y));
+      const double uz = -(v_air_B.z() + (w.x() * s.y - w.y() * 0.0));
       const double elevon = s.y < 0 ? act[kElevonL] : act[kElevonR];
       // Upward deflection reduces lift: negative angle shift.
       const double shift = -flap_tau_ * ap.flap_efficiency * elevon * s.elevon_fraction;
-
-      auto strip_force = [&](const Vector3d& uf, double& alpha_out, double& q_out) {
-        const double ux = uf.x(), uz = uf.z();
-        const double V2 = ux * ux + uz * uz;
-        alpha_out = diag ? std::atan2(-ux, uz) : 0.0;
-        if (V2 < 1e-12) {
-          q_out = 0;
-          return std::pair<Vector3d, double>(Vector3d::Zero(), 0.0);
-        }
-        const double inv_v = 1.0 / std::sqrt(V2);
-        const double ca = uz * inv_v, sa = -ux * inv_v;  // angle of attack of the flow
-        const SectionCoefficients c = SectionFast(section_, ca, sa, shift);
-        const double q = 0.5 * rho * V2;
-        q_out = q;
-        const Vector3d eD(-sa, 0, ca);  // drag along the flow, lift normal to it
-        const Vector3d eL(-ca, 0, -sa);
-        return std::pair<Vector3d, double>(q * s.chord * (c.cl * eL + c.cd * eD), q * s.chord * s.chord * c.cm);
-      };
-
-      double alpha0, q0;
-      const auto [f_free, m_free] = strip_force(u, alpha0, q0);  // per metre of span
-      Vector3d f_span = f_free;
-      double m_span = m_free;
-      double washed_total = 0, alpha_w = alpha0;
-      if (opt.propwash) {
-        for (const Wash& wk : wash) {
-          if (wk.speed <= 0 || wk.immersion <= 0) continue;
-          // Span overlap of the slipstream with this strip.
-          const double y0 = s.y - 0.5 * s.width, y1 = s.y + 0.5 * s.width;
-          const double ov = std::max(0.0, std::min(y1, wk.y + wk.radius) - std::max(y0, wk.y - wk.radius));
-          if (ov <= 0) continue;
-          const double f_span_frac = ov / s.width;
-          // Round slipstream: the wash fades towards its edge, spanwise and off the chord plane.
-          const double dy = s.y - wk.y;
-          const double g = std::max(0.0, 1.0 - (wk.perp2 + dy * dy) / (wk.radius * wk.radius));
-          if (g <= 0) continue;
-          const double v_s = wk.speed_at_wing, Rs = wk.radius;
-          const Vector3d uw = u + g * v_s * wk.dir_B;
-          double aw, qw;
-          auto [fw, mw] = strip_force(uw, aw, qw);
-          // A wing can turn at most the momentum of a slipstream narrower than its chord.
-          const double kappa_jet = std::min(1.0, ap.jet_turning * kPi * Rs / (s.chord * lift_slope_));
-          const double u2 = u.x() * u.x() + u.z() * u.z();
-          const double vw2 = g * g * v_s * v_s;
-          const double kappa = kappa_jet + (1 - kappa_jet) * u2 / (u2 + vw2);
-          f_span += f_span_frac * kappa * (fw - f_free);
-          m_span += f_span_frac * kappa * (mw - m_free);
-          washed_total += f_span_frac;
-          alpha_w = aw;
-          if (diag) diag->rotors[&wk - wash.data()].wash_radius = Rs;
-        }
+      b.Set(j, ux, uz, shift, s.chord);
+      if (!opt.propwash) continue;
+      for (int k = 0; k < 2; ++k) {
+        const Wash& wk = wash[k];
+        if (wk.speed <= 0 || wk.immersion <= 0) continue;
+        // Span overlap of the slipstream with this strip.
+        const double y0 = s.y - 0.5 * s.width, y1 = s.y + 0.5 * s.width;
+        const double ov = std::max(0.0, std::min(y1, wk.y + wk.radius) - std::max(y0, wk.y - wk.radius));
+        if (ov <= 0) continue;
+        const double f_span_frac = ov / s.width;
+        // Round slipstream: the wash fades towards its edge, spanwise and off the chord plane.
+        const double dy = s.y - wk.y;
+        const double g = std::max(0.0, 1.0 - (wk.perp2 + dy * dy) / (wk.radius * wk.radius));
+        if (g <= 0) continue;
+        const double v_s = wk.speed_at_wing, Rs = wk.radius;
+        const double gv = g * v_s;
+        // A wing can turn at most the momentum of a slipstream narrower than its chord.
+        const double kappa_jet = std::min(1.0, ap.jet_turning * kPi * Rs / (s.chord * lift_slope_));
+        const double u2 = ux * ux + uz * uz;
+        const double vw2 = g * g * v_s * v_s;
+        const double kappa = kappa_jet + (1 - kappa_jet) * u2 / (u2 + vw2);
+        b.Set(ns + nw, ux + gv * wk.dir_B.x(), uz + gv * wk.dir_B.z(), shift, s.chord);
+        washed[nw++] = {j, f_span_frac, f_span_frac * kappa};
+        if (diag) diag->rotors[k].wash_radius = Rs;
       }
-      const Vector3d f = f_span * s.width;
-      wing.force_B += f;
-      wing.torque_B += r.cross(f) + Vector3d(0, m_span * s.width, 0);
-      if (diag) diag->strips[j] = {s.y, alpha0, alpha_w, washed_total, q0, f};
     }
+    b.Evaluate(section_, rho, ns + nw);  // every section at once (vectorised)
+
+    // Scatter: per strip the free-stream force plus each slipstream's increment;
+    // the wing's wrench accumulated in scalars (r = (0, y, z_qc), f = (fx, 0, fz)).
+    double force_x = 0, force_z = 0, torque_x = 0, torque_y = 0, torque_z = 0;
+    int iw = 0;
+    for (int j = 0; j < ns; ++j) {
+      const Strip& s = strips_[j];
+      double fx = b.fx[j], fz = b.fz[j], m = b.m[j];  // per metre of span
+      double washed_total = 0;
+      int last = -1;
+      for (; iw < nw && washed[iw].strip == j; ++iw) {
+        const int i = ns + iw;
+        const double wgt = washed[iw].weight;
+        fx += wgt * (b.fx[i] - b.fx[j]);
+        fz += wgt * (b.fz[i] - b.fz[j]);
+        m += wgt * (b.m[i] - b.m[j]);
+        washed_total += washed[iw].fraction;
+        last = i;
+      }
+      const double f_x = fx * s.width, f_z = fz * s.width;
+      force_x += f_x;
+      force_z += f_z;
+      torque_x += s.y * f_z;
+      torque_y += s.z_qc * f_x + m * s.width;
+      torque_z -= s.y * f_x;
+      if (diag) {
+        const double alpha0 = std::atan2(-b.ux[j], b.uz[j]);
+        const double alpha_w = last < 0 ? alpha0 : std::atan2(-b.ux[last], b.uz[last]);
+        diag->strips[j] = {s.y, alpha0, alpha_w, washed_total, b.q[j], Vector3d(f_x, 0.0, f_z)};
+      }
+    }
+    wing.force_B = Vector3d(force_x, 0.0, force_z);
+    wing.torque_B = Vector3d(torque_x, torque_y, torque_z);
   }
   if (diag) {
     diag->wing = wing;
