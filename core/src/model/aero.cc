@@ -153,7 +153,10 @@ struct SectionBatch {
   }
 
   // Force (fx, fz along x_B, z_B) and pitching moment per metre of span and
-  // dynamic pressure q of elements [0, n), for air density rho.
+  // dynamic pressure q of elements [0, n), for air density rho. Compiled for
+  // AVX2 as well (chosen at load time where the processor has it): wider
+  // vectors, the same IEEE operations per element (no FMA), so the same bits.
+  __attribute__((target_clones("avx2", "default")))
   void Evaluate(const SectionConstants& k, double rho, int n) {
     for (int i = 0; i < n; ++i) {  // flow angle and the flap's shift
       const double V2 = ux[i] * ux[i] + uz[i] * uz[i];
