@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 
 from ._core import calibrate, load_calibration
+from .targets import error_pct
 
 
 def _maxeval(text):
@@ -20,10 +21,6 @@ def _maxeval(text):
         return int(text)
     except ValueError:
         raise ValueError(f"--maxeval = {text!r}: must be an integer in [1, 1000000]")
-
-
-def _error_pct(model, target):
-    return 100.0 * (model - target) / abs(target)
 
 
 def _target_name(t):
@@ -52,8 +49,8 @@ def report_text(spec, result, source):
               "|---|---|---|---|---|---|---|---|---|---|"]
     for t, m0, m in zip(spec.targets, result["initial_model"], result["model"]):
         lines.append(f"| {_target_name(t)} | {t['airspeed']:g} | {t['pitch_deg']:g} | {t['actuator']} -> {t['row']} "
-                     f"| {t['weight']:g} | {t['value']:.4g} | {m0:.4g} | {_error_pct(m0, t['value']):+.1f} % "
-                     f"| {m:.4g} | {_error_pct(m, t['value']):+.1f} % |")
+                     f"| {t['weight']:g} | {t['value']:.4g} | {m0:.4g} | {error_pct(m0, t['value']):+.1f} % "
+                     f"| {m:.4g} | {error_pct(m, t['value']):+.1f} % |")
     return "\n".join(lines) + "\n"
 
 

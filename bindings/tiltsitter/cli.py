@@ -107,7 +107,7 @@ def cmd_effectiveness(args):
         print(f"{'derivative':<44}{'target':>9}{'model':>9}{'error':>9}")
         for act, row, target, desc in rows:
             model = G[ROWS[row], ACTUATOR_NAMES.index(act)]
-            err = 100.0 * (model - target) / abs(target)
+            err = tg.error_pct(model, target)
             print(f"{act + ' -> ' + row + ': ' + desc:<44.44}{target:9.2f}{model:9.2f}{err:8.1f}%")
     else:
         print("\n(no calibration targets at this condition)")

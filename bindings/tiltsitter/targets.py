@@ -38,6 +38,14 @@ def elevon_schedule(pitch, airspeed):
     return 13.10 * (1 - r) + 21.83 * r, 15.72 * (1 - r) + 26.19 * r
 
 
+def error_pct(model, target):
+    """Relative error of a model derivative, percent: model / target - 1.
+
+    Negative means less authority than the target (in magnitude, whatever the
+    target's sign); below -100 % the model has the wrong sign."""
+    return 100.0 * (model - target) / target
+
+
 def targets_at(airspeed, pitch):
     """List of (actuator, row, target, description) applicable at this condition."""
     if airspeed < 1.0 and abs(pitch) < 1e-9:

@@ -96,7 +96,7 @@ def test_calibrate_writes_the_report_and_a_loadable_fitted_file(tmp_path):
         model = G[ROWS[row], tiltsitter.ACTUATOR_NAMES.index(act)]
         assert float(cells[5]) == value
         assert math.isclose(float(cells[8]), model, rel_tol=5e-4), (cells, model)
-        assert float(cells[9].rstrip(" %")) == pytest.approx(100 * (model - value) / abs(value), abs=0.05 + 1e-9)  # printed .1f
+        assert float(cells[9].rstrip(" %")) == pytest.approx(100 * (model / value - 1), abs=0.05 + 1e-9)  # printed .1f
         costs.append(weight * math.log(model / value) ** 2)
     after = float(re.search(r"before, (\S+) after", report)[1])
     before = float(re.search(r"log\(model / target\)\^2: (\S+) before", report)[1])
