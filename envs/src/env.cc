@@ -102,15 +102,19 @@ StepResult Env::Step(const float* action, float* obs) {
     clipped |= action_[i] != a;
   }
   mode_->SetAction(action_.data(), *sim_, task_->target());
+  double contact_speed = 0.0;  // see StepView::contact_speed
   for (int k = 0; k < config_.physics_steps_per_action; ++k) {
     ActuatorVector u = mode_->Command(*sim_, task_->target());
     u[kThrustL] *= thrust_scale_;
     u[kThrustR] *= thrust_scale_;
+    const double speed_before = sim_->state().v_W.norm();
     sim_->Step(u);
     if (sim_->diverged() || !StateIsSane(sim_->state())) break;  // the task terminates it as diverged
+    if (sim_->contacts().any) contact_speed = std::max({contact_speed, speed_before, sim_->state().v_W.norm()});
   }
   ++episode_steps_;
-  const Outcome o = task_->Evaluate(StepView{*sim_, action_.data(), prev_action_.data(), act_dim_});
+  const Outcome o =
+      task_->Evaluate(StepView{*sim_, action_.data(), prev_action_.data(), act_dim_, contact_speed});
   prev_action_.swap(action_);
   StepResult r;
   r.reward = o.reward;

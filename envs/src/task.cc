@@ -1,5 +1,6 @@
 #include "tiltsitter/envs/task.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "tiltsitter/envs/tasks.h"
@@ -71,12 +72,14 @@ double ActionChange(const StepView& view) {
   return view.action_dim > 0 ? sum / view.action_dim : 0.0;
 }
 
-Termination CommonTermination(const Simulator& sim, const CommonTaskParams& p, bool contact_allowed,
+Termination CommonTermination(const StepView& view, const CommonTaskParams& p, bool contact_allowed,
                               const Vector3d& arena_center_W) {
+  const Simulator& sim = view.sim;
   const BodyState& s = sim.state();
   // A diverged simulator keeps its last good state, so its flag is what tells.
   if (sim.diverged() || !StateIsSane(s)) return Termination::kDiverged;
-  if (sim.contacts().any && (!contact_allowed || s.v_W.norm() > p.crash_speed)) return Termination::kCrash;
+  if (sim.contacts().any && !contact_allowed) return Termination::kCrash;
+  if (std::max(view.contact_speed, sim.contacts().any ? s.v_W.norm() : 0.0) > p.crash_speed) return Termination::kCrash;
   if (TiltFromUp(s.q_WB) > p.max_tilt) return Termination::kAttitude;
   if ((s.p_W - arena_center_W).norm() > p.arena_radius) return Termination::kArena;
   return Termination::kNone;

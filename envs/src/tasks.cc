@@ -92,7 +92,7 @@ InitialCondition HoverTask::Reset(Rng& rng, const Airframe& airframe) {
 Outcome HoverTask::Evaluate(const StepView& view) {
   const HoverParams& p = params_;
   const BodyState& s = view.sim.state();
-  const Termination term = CommonTermination(view.sim, p.common, false, target_.p_W);
+  const Termination term = CommonTermination(view, p.common, false, target_.p_W);
   const double e = (target_.p_W - s.p_W).norm();
   const double r = p.w_alive - p.w_pos * e - p.w_vel * s.v_W.norm() -
                    p.w_tilt * (1.0 - std::cos(TiltFromUp(s.q_WB))) - Penalties(view, p.common);
@@ -137,7 +137,7 @@ InitialCondition PivotTakeoffTask::Reset(Rng& rng, const Airframe& airframe) {
 Outcome PivotTakeoffTask::Evaluate(const StepView& view) {
   const PivotTakeoffParams& p = params_;
   const BodyState& s = view.sim.state();
-  const Termination term = CommonTermination(view.sim, p.common, true, target_.p_W);
+  const Termination term = CommonTermination(view, p.common, true, target_.p_W);
   const double e = (target_.p_W - s.p_W).norm();
   const double tilt = TiltFromUp(s.q_WB);
   const double r = p.w_alive - p.w_pos * e - p.w_vel * s.v_W.norm() - p.w_tilt * (1.0 - std::cos(tilt)) -
@@ -199,7 +199,7 @@ Outcome TransitionTask::Evaluate(const StepView& view) {
   const TransitionParams& p = params_;
   const BodyState& s = view.sim.state();
   UpdateTarget(view.sim);
-  Termination term = CommonTermination(view.sim, p.common, false, start_W_);
+  Termination term = CommonTermination(view, p.common, false, start_W_);
   const double alt_error = std::abs(s.p_W.z() - start_W_.z());
   if (term == Termination::kNone && alt_error > p.max_alt_error) term = Termination::kArena;
   const double tilt = TiltFromUp(s.q_WB);
@@ -278,7 +278,7 @@ InitialCondition WaypointsTask::Reset(Rng& rng, const Airframe& airframe) {
 Outcome WaypointsTask::Evaluate(const StepView& view) {
   const WaypointsParams& p = params_;
   const BodyState& s = view.sim.state();
-  Termination term = CommonTermination(view.sim, p.common, false, waypoints_[current_]);
+  Termination term = CommonTermination(view, p.common, false, waypoints_[current_]);
   const double d = (waypoints_[current_] - s.p_W).norm();
   double r = (std::isfinite(d) ? p.w_progress * (distance_ - d) : 0.0) - Penalties(view, p.common);
   distance_ = d;
@@ -356,7 +356,7 @@ InitialCondition PivotLandingTask::Reset(Rng& rng, const Airframe& airframe) {
 Outcome PivotLandingTask::Evaluate(const StepView& view) {
   const PivotLandingParams& p = params_;
   const BodyState& s = view.sim.state();
-  Termination term = CommonTermination(view.sim, p.common, true, target_.p_W);
+  Termination term = CommonTermination(view, p.common, true, target_.p_W);
   const double belly = (s.q_WB * Vector3d::UnitX()).z();  // 1 when x_B points down
   // Coming to rest on the back is a crash however gently.
   if (term == Termination::kNone && view.sim.contacts().any && belly < -0.3) term = Termination::kCrash;

@@ -66,6 +66,10 @@ struct StepView {
   const float* action;       // (action_dim) clipped action of this step, in [-1, 1]
   const float* prev_action;  // (action_dim) clipped action of the previous step
   int action_dim;
+  // m/s: the highest CG speed at which the wing touched the ground during this
+  // control step (the speed before the physics step that made the contact, so
+  // an impact counts although the contact has absorbed it by the step's end); 0 without contact.
+  double contact_speed = 0.0;
 };
 
 // What the baseline controller (FlightManager) flies in a task: the residual
@@ -126,7 +130,7 @@ double ActionChange(const StepView& view);
 // contact (forbidden when `contact_allowed` is false, otherwise only above
 // crash_speed), tilt beyond max_tilt, distance from `arena_center_W` beyond
 // arena_radius. Returns kNone when none applies.
-Termination CommonTermination(const Simulator& sim, const CommonTaskParams& p, bool contact_allowed,
+Termination CommonTermination(const StepView& view, const CommonTaskParams& p, bool contact_allowed,
                               const Vector3d& arena_center_W);
 // Uniform draw of a vector in a ball of radius r (rejection sampling from the cube).
 Vector3d UniformInBall(Rng& rng, double r);
