@@ -24,7 +24,7 @@ void CommonTaskParams::Visit(ParamVisitor& v) {
   v.Real(Spec("episode_time", "s", "convention", "truncation time", Range::Positive()), episode_time);
   v.Real(Spec("crash_penalty", "-", "convention", "reward subtracted on a failure termination",
               Range::NonNegative()), crash_penalty);
-  v.Real(Spec("crash_speed", "m/s", "convention", "CG speed above which a ground contact is a crash",
+  v.Real(Spec("crash_speed", "m/s", "convention", "impact speed (CG, per physics step) above which a ground contact is a crash",
               Range::Positive()), crash_speed);
   v.Real(DegSpec("max_tilt_deg", "convention", "thrust-axis angle from up that terminates",
                  Range{0, 180, true, false}), max_tilt);

@@ -383,8 +383,13 @@ FlightResult RunFlight(const SimConfig& config, const Scenario& sc, std::uint64_
             cruise.push_back(sim.v_air_B().norm());
         }
       }
-      if (pivot_start >= 0 && (handover_t < 0 || sim.time() < handover_t + 0.5))
-        overshoot = std::max(overshoot, EulerZXYFromQuat(sim.state().q_WB).pitch - cp.pivot.theta_ref_takeoff);
+      if (pivot_start >= 0 && (handover_t < 0 || sim.time() < handover_t + 0.5)) {
+        // Past the take-off target, or after the hand-over past the attitude
+        // reference when that leans further (a commanded lean into the wind is not an overshoot).
+        double ref = cp.pivot.theta_ref_takeoff;
+        if (handover_t >= 0) ref = std::max(ref, EulerZXYFromQuat(fm.attitude_setpoint().q_WB).pitch);
+        overshoot = std::max(overshoot, EulerZXYFromQuat(sim.state().q_WB).pitch - ref);
+      }
       if (ph != Phase::kFlight) in_window = false;  // a transition is judged in flight only
       if (sc.upright_on_ground) {
         const Eigen::Matrix3d R = sim.state().q_WB.toRotationMatrix();

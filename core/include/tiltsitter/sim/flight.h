@@ -97,7 +97,7 @@ struct FlightSummary {
   double climb_error3d_mean = 0, descent_error3d_mean = 0;
   // Pivot take-off.
   double handover_time = -1;         // s after the pivot started, -1: none
-  double takeoff_overshoot = 0;      // rad, largest pitch past the take-off target from pivot start to 0.5 s after hand-over
+  double takeoff_overshoot = 0;      // rad, largest pitch past the take-off target (after the hand-over: past the attitude reference where it leans further) from pivot start to 0.5 s after hand-over
   // Landing.
   bool landed_at_rest = false;
   double final_speed = 0;            // m/s

@@ -43,7 +43,11 @@ struct TaskTarget {
 struct CommonTaskParams {
   double episode_time = 10.0;       // s, truncation
   double crash_penalty = 100.0;     // -, reward added on a failure termination (subtracted)
-  double crash_speed = 1.5;         // m/s, CG speed above which any ground contact is a crash
+  // m/s, CG speed at a ground contact (taken per physics step, i.e. the impact
+  // speed) above which the contact is a crash. The firmware's own pivot landing
+  // (descend at NAV_DESCEND_VSPEED, pivot thrust from LiDAR 0.15 m) touches
+  // down at 1.3-1.8 m/s, which the real aircraft survives.
+  double crash_speed = 2.0;
   double max_tilt = 90.0 * kDegToRad;  // rad, thrust axis angle from up that terminates
   double arena_radius = 10.0;       // m, distance from the arena centre that terminates
   double w_rate = 0.05;             // 1/(rad/s), reward weight on |w_B|
