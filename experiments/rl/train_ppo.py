@@ -26,7 +26,10 @@ against 4.51 m for random actions (no episode survives). Shorter horizons
 did worse in 25 min on a shared machine: gamma 0.995, 3.7 M steps: 0.53 m
 (0.32-1.08); gamma 0.99, 2.15 M steps: 0.80 m (0.28-2.24; slow episodes
 converge, then drift off). The budget is 30 min; --max-minutes stops a run
-early. The smoke mode only checks the pipeline.
+early. The smoke mode only checks the pipeline. These figures were measured
+before the force model's slipstream deflection (it moves the wash only through
+the small in-plane airspeeds of a hover) and before the vectorised plant step
+(the vector env is now about 1.4x faster: bench/bench_envs.py); not re-run since.
 """
 from __future__ import annotations
 
