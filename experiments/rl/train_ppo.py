@@ -29,7 +29,7 @@ converge, then drift off). The budget is 30 min; --max-minutes stops a run
 early. The smoke mode only checks the pipeline. These figures were measured
 before the force model's slipstream deflection (it moves the wash only through
 the small in-plane airspeeds of a hover) and before the vectorised plant step
-(the vector env is now about 1.4x faster: bench/bench_envs.py); not re-run since.
+(the vector env is now about 1.3x faster: bench/bench_envs.py); not re-run since.
 """
 from __future__ import annotations
 
