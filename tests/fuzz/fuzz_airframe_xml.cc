@@ -55,12 +55,14 @@ bool Attempt(const char* what, const std::string& origin, F&& f) {
     return true;
   } catch (const ConfigError& e) {
     const std::string_view msg = e.what();
-    if (msg.find(origin + " (merged)") != std::string_view::npos)
-      Finding(std::string(what) + ": the merge wrote a document that does not parse", msg);
     size_t start = 0;
     while (start <= msg.size()) {
       const size_t end = std::min(msg.find('\n', start), msg.size());
       const std::string_view line = msg.substr(start, end - start);
+      // Errors in the merge's own output are reported against "<origin> (merged)"
+      // at the start of a line (the input's text can quote that string too).
+      if (line.rfind(origin + " (merged)", 0) == 0)
+        Finding(std::string(what) + ": the merge wrote a document that does not parse", msg);
       if (line.rfind(origin, 0) != 0 || line.size() == origin.size() ||
           (line[origin.size()] != ':' && line[origin.size()] != ' '))
         Finding(std::string(what) + ": error line without the file name", msg);

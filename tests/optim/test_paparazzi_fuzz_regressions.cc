@@ -102,6 +102,10 @@ TEST(PaparazziFuzzRegressions, InvalidSeedsFailForTheirReason) {
       {"invalid_malformed_unclosed.xml", ": malformed XML"},
       {"invalid_empty.xml", ":1: malformed XML: No document element found"},
       {"invalid_deep_nesting.xml", ": missing section"},
+      // Found by the fuzzer: an import error quoting this value once looked to the
+      // harness like an error in the merge's own output ("fuzz.xml (merged)").
+      {"invalid_value_quotes_merge_origin.xml",
+       ":21: define STABILIZATION_INDI_REF_RATE_R value \"8fuzz.xml (merged)\": '8fuzz.xml (merged)' is not a number"},
   };
   tiltsitter::testing::ExpectSeedsFailFor(kCorpusDir, Import, expected);
 }
