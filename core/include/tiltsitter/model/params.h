@@ -76,6 +76,6 @@ FieldSpec DegSpec(std::string_view key, std::string_view source, std::string_vie
 
 // Anything with `void Visit(ParamVisitor&)` can be loaded, written and validated.
 template <class T>
-concept Visitable = requires(T t, ParamVisitor& v) { t.Visit(v); };
+concept Visitable = requires(T& t, ParamVisitor& v) { t.Visit(v); };
 
 }  // namespace tiltsitter
