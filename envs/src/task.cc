@@ -79,7 +79,7 @@ Termination CommonTermination(const StepView& view, const CommonTaskParams& p, b
   // A diverged simulator keeps its last good state, so its flag is what tells.
   if (sim.diverged() || !StateIsSane(s)) return Termination::kDiverged;
   if (sim.contacts().any && !contact_allowed) return Termination::kCrash;
-  if (std::max(view.contact_speed, sim.contacts().any ? s.v_W.norm() : 0.0) > p.crash_speed) return Termination::kCrash;
+  if (view.contact_speed > p.crash_speed) return Termination::kCrash;  // max over the physics steps, Env::Step
   if (TiltFromUp(s.q_WB) > p.max_tilt) return Termination::kAttitude;
   if ((s.p_W - arena_center_W).norm() > p.arena_radius) return Termination::kArena;
   return Termination::kNone;

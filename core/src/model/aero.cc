@@ -433,7 +433,7 @@ Wrench AeroModel::Compute(const BodyState& body, const ActuatorVector& act, cons
       const Strip& s = strips_[j];
       // Flow relative to the strip at its quarter chord, -(v_air_B + w x r), r = (0, y, z_qc).
       const double ux = -(v_air_B.x() + (w.y() * s.z_qc - w.z() * s.y));
-      const double uz = -(v_air_B.z() + (w.x() * s.y - w.y() * 0.0));
+      const double uz = -(v_air_B.z() + w.x() * s.y);
       const double elevon = s.y < 0 ? act[kElevonL] : act[kElevonR];
       // Upward deflection reduces lift: negative angle shift.
       const double shift = -flap_tau_ * ap.flap_efficiency * elevon * s.elevon_fraction;
