@@ -31,6 +31,19 @@ def _check_output(path):
     return out
 
 
+def _exported(params, export, *args):
+    """`export(*args)`; an error about the parameters names their file (the
+    exporter's own checks speak of "<export>")."""
+    try:
+        return export(*args)
+    except ConfigError as e:
+        if not str(e).startswith("<export>"):
+            raise  # an error in the airframe file of a merge, naming that file
+        origin = str(params) if params is not None else "<embedded defaults>"
+        lines = [line.removeprefix("<export>: ") for line in str(e).splitlines()]
+        raise ConfigError("\n".join(f"{origin}: cannot export: {line}" for line in lines)) from None
+
+
 def cmd_export(args):
     if args.params_pos and args.params:
         raise ValueError("give the parameter file either as PARAMS or as --params, not both")
@@ -42,12 +55,13 @@ def cmd_export(args):
     out = _check_output(args.output)
     cfg = load_config(params)
     if args.format == "c-header":
-        text = export_c_header(cfg)
+        text = _exported(params, export_c_header, cfg)
         changes = None
     elif args.airframe:
-        text, changes = merge_airframe(_read_text(args.airframe, "--airframe"), str(args.airframe), cfg)
+        airframe = _read_text(args.airframe, "--airframe")
+        text, changes = _exported(params, merge_airframe, airframe, str(args.airframe), cfg)
     else:
-        text = export_airframe_xml(cfg, args.name)
+        text = _exported(params, export_airframe_xml, cfg, args.name)
         changes = None
     write_file_atomic(str(out), text)
     source = params or "the embedded default parameters"

@@ -60,6 +60,29 @@ FirmwareDefine Def(std::string name, std::string section, std::string prefix, st
   return d;
 }
 
+// `d` computed from the config keys `from`.
+FirmwareDefine From(FirmwareDefine d, std::vector<std::string> from) {
+  d.from = std::move(from);
+  return d;
+}
+
+// The first define with a value that is not finite (a computed value out of
+// the range of a double), or nullptr.
+const FirmwareDefine* FirstNonFinite(const std::vector<FirmwareDefine>& defs) {
+  for (const auto& d : defs)
+    for (double v : d.values)
+      if (!std::isfinite(v)) return &d;
+  return nullptr;
+}
+
+// "D = value: must be finite (computed from a, b)".
+std::string NonFiniteText(const FirmwareDefine& d) {
+  std::string keys;
+  for (const auto& k : d.from) keys += (keys.empty() ? "" : ", ") + (k.back() == '.' ? k + "*" : k);
+  return d.name + " = " + FormatValue(d) + ": must be finite (computed from " + keys +
+         ": values whose combination exceeds the range of a double)";
+}
+
 const std::string kIndiSec = "STABILIZATION_ATTITUDE_INDI", kIndiPre = "STABILIZATION_INDI_";
 const std::string kEffSec = "CONTROL_EFFECTIVENESS", kEffPre = "CTRL_EFF_CALC_";
 const std::string kGuidSec = "GUIDANCE_INDI";
@@ -155,13 +178,16 @@ double PivotInertia(const SimConfig& cfg) {
   return c.model.iyy + c.model.mass * c.pivot.l2 * c.pivot.l2;
 }
 
-std::vector<FirmwareDefine> FirmwareDefines(const SimConfig& cfg_in) {
+namespace {
+
+// FirmwareDefines without the finiteness check (the importer names the defines of its file).
+std::vector<FirmwareDefine> ComputeDefines(const SimConfig& cfg_in) {
   SimConfig cfg = cfg_in;
   Validate(cfg, "<export>");
   const auto& c = cfg.controller;
   if (c.model.max_tilt != c.model.max_elevon) {
-    throw ConfigError("controller.model: max_tilt_deg = " + FormatNumber(c.model.max_tilt * kRadToDeg) +
-                      ", max_elevon_deg = " + FormatNumber(c.model.max_elevon * kRadToDeg) +
+    throw ConfigError("<export>: controller.model: max_tilt_deg = " + FormatNumber(Round15(c.model.max_tilt * kRadToDeg)) +
+                      ", max_elevon_deg = " + FormatNumber(Round15(c.model.max_elevon * kRadToDeg)) +
                       ": must be equal for the firmware (one CTRL_EFF_CALC_MAPPING for all servos)");
   }
   const double M = Mapping(cfg);
@@ -177,8 +203,10 @@ std::vector<FirmwareDefine> FirmwareDefines(const SimConfig& cfg_in) {
   const auto g1 = FirmwareG1(cfg);
   const char* rows[4] = {"G1_ROLL", "G1_PITCH", "G1_YAW", "G1_THRUST"};
   for (int r = 0; r < 4; ++r)
-    out.push_back(Def(kIndiPre + rows[r], kIndiSec, kIndiPre, std::vector<double>(g1[r].begin(), g1[r].end()), true,
-                      "effectiveness x 1000 at hover trim, per PPRZ (tilt_L, tilt_R, motor_R, motor_L, elevon_L, elevon_R)"));
+    out.push_back(From(Def(kIndiPre + rows[r], kIndiSec, kIndiPre, std::vector<double>(g1[r].begin(), g1[r].end()),
+                           true, "effectiveness x 1000 at hover trim, per PPRZ (tilt_L, tilt_R, motor_R, motor_L, "
+                                 "elevon_L, elevon_R)"),
+                       {"controller.model.", "controller.elevon_eff.", "rotor."}));
   out.push_back(Def(kIndiPre + "G2", kIndiSec, kIndiPre, {0, 0, 0, 0, 0, 0}, true,
                     "rotor spin-up yaw effectiveness: not modelled by the controller"));
   const auto& ip = c.indi;
@@ -188,18 +216,23 @@ std::vector<FirmwareDefine> FirmwareDefines(const SimConfig& cfg_in) {
   out.push_back(Def(kIndiPre + "REF_RATE_P", kIndiSec, kIndiPre, {ip.ref_rate_p}, false, "1/s"));
   out.push_back(Def(kIndiPre + "REF_RATE_Q", kIndiSec, kIndiPre, {ip.ref_rate_q}, false, "1/s"));
   out.push_back(Def(kIndiPre + "REF_RATE_R", kIndiSec, kIndiPre, {ip.ref_rate_r}, false, "1/s"));
-  out.push_back(Def(kIndiPre + "MAX_P", kIndiSec, kIndiPre, {Round15(ip.max_rate_p * kRadToDeg)}, false,
-                    "roll-rate setpoint limit", "deg/s"));
-  out.push_back(Def(kIndiPre + "MAX_Q", kIndiSec, kIndiPre, {Round15(ip.max_rate_q * kRadToDeg)}, false,
-                    "pitch-rate setpoint limit", "deg/s"));
-  out.push_back(Def(kIndiPre + "MAX_R", kIndiSec, kIndiPre, {Round15(ip.max_rate_r * kRadToDeg)}, false,
-                    "yaw-rate setpoint limit", "deg/s"));
+  out.push_back(From(Def(kIndiPre + "MAX_P", kIndiSec, kIndiPre, {Round15(ip.max_rate_p * kRadToDeg)}, false,
+                        "roll-rate setpoint limit", "deg/s"),
+                    {"controller.indi.max_rate_p_deg"}));
+  out.push_back(From(Def(kIndiPre + "MAX_Q", kIndiSec, kIndiPre, {Round15(ip.max_rate_q * kRadToDeg)}, false,
+                        "pitch-rate setpoint limit", "deg/s"),
+                    {"controller.indi.max_rate_q_deg"}));
+  out.push_back(From(Def(kIndiPre + "MAX_R", kIndiSec, kIndiPre, {Round15(ip.max_rate_r * kRadToDeg)}, false,
+                        "yaw-rate setpoint limit", "deg/s"),
+                    {"controller.indi.max_rate_r_deg"}));
   const double fs = Round15(1.0 / c.model.servo_tau), fm = Round15(1.0 / c.model.motor_tau);
-  out.push_back(Def(kIndiPre + "ACT_FREQ", kIndiSec, kIndiPre, {fs, fs, fm, fm, fs, fs}, true,
-                    "first-order actuator bandwidth 1/tau, rad/s"));
+  out.push_back(From(Def(kIndiPre + "ACT_FREQ", kIndiSec, kIndiPre, {fs, fs, fm, fm, fs, fs}, true,
+                        "first-order actuator bandwidth 1/tau, rad/s"),
+                    {"controller.model.servo_tau", "controller.model.motor_tau"}));
   const double rl = Round15(c.model.servo_rate / ip.rate / M);
-  out.push_back(Def(kIndiPre + "ACT_RATE_LIMIT", kIndiSec, kIndiPre, {rl, rl, kPprzMax, kPprzMax, rl, rl}, true,
-                    "PPRZ per control step (motors: no limit)"));
+  out.push_back(From(Def(kIndiPre + "ACT_RATE_LIMIT", kIndiSec, kIndiPre, {rl, rl, kPprzMax, kPprzMax, rl, rl}, true,
+                        "PPRZ per control step (motors: no limit)"),
+                    {"controller.model.servo_rate", "controller.indi.rate", "controller.model.max_tilt_deg"}));
   out.push_back(Def(kIndiPre + "ACT_IS_SERVO", kIndiSec, kIndiPre, {1, 1, 0, 0, 1, 1}, true, "servo flags"));
   out.push_back(Def(kIndiPre + "WLS_PRIORITIES", kIndiSec, kIndiPre, {ip.wv[0], ip.wv[1], ip.wv[2], ip.wv[3]}, true,
                     "WLS output priorities (p, q, r, thrust)"));
@@ -218,10 +251,14 @@ std::vector<FirmwareDefine> FirmwareDefines(const SimConfig& cfg_in) {
     out.push_back(Def(kIndiPre + "PIVOT_GAIN_I", kIndiSec, kIndiPre, {pp.gain_i}, false,
                       "pivot 'integral' gain (restarts every step: adds to GAIN_THETA), N m/rad"));
   } else {
-    out.push_back(Def(kIndiPre + "PIVOT_GAIN_THETA", kIndiSec, kIndiPre, {Round15(ipiv * pp.k1 * pp.k2)}, false,
-                      "pivot pitch-error gain I' k1 k2, N m/rad"));
-    out.push_back(Def(kIndiPre + "PIVOT_GAIN_Q", kIndiSec, kIndiPre, {Round15(ipiv * (pp.k1 + pp.k2))}, false,
-                      "pivot pitch-rate gain I' (k1 + k2), N m s/rad"));
+    const std::vector<std::string> from = {"controller.model.iyy", "controller.model.mass", "controller.pivot.l2",
+                                           "controller.pivot.k1", "controller.pivot.k2"};
+    out.push_back(From(Def(kIndiPre + "PIVOT_GAIN_THETA", kIndiSec, kIndiPre, {Round15(ipiv * pp.k1 * pp.k2)}, false,
+                           "pivot pitch-error gain I' k1 k2, N m/rad"),
+                       from));
+    out.push_back(From(Def(kIndiPre + "PIVOT_GAIN_Q", kIndiSec, kIndiPre, {Round15(ipiv * (pp.k1 + pp.k2))}, false,
+                           "pivot pitch-rate gain I' (k1 + k2), N m s/rad"),
+                       from));
     out.push_back(Def(kIndiPre + "PIVOT_GAIN_I", kIndiSec, kIndiPre, {0}, false,
                       "pivot integral gain: 0 in the paper's law"));
   }
@@ -232,8 +269,9 @@ std::vector<FirmwareDefine> FirmwareDefines(const SimConfig& cfg_in) {
   out.push_back(Def(kIndiPre + "L2", kIndiSec, kIndiPre, {pp.l2}, false, "CG -> tail, m"));
   out.push_back(Def(kIndiPre + "WEIGHT_T", kIndiSec, kIndiPre, {pp.weight_t}, false, "pivot thrust scale, N"));
   const double wsc = kFirmwarePivotTiltScale / pp.weight_tilt;
-  out.push_back(Def(kIndiPre + "WEIGHT_S", kIndiSec, kIndiPre, {Round15(wsc * wsc)}, false,
-                    "pivot tilt weight (63 deg / weight_tilt)^2"));
+  out.push_back(From(Def(kIndiPre + "WEIGHT_S", kIndiSec, kIndiPre, {Round15(wsc * wsc)}, false,
+                        "pivot tilt weight (63 deg / weight_tilt)^2"),
+                    {"controller.pivot.weight_tilt_deg"}));
   out.push_back(Def(kIndiPre + "WU_ALPHA", kIndiSec, kIndiPre, {c.schedule.smoothing}, false,
                     "first-order factor per update on the scheduled weights"));
 
@@ -250,11 +288,13 @@ std::vector<FirmwareDefine> FirmwareDefines(const SimConfig& cfg_in) {
   out.push_back(Def(kEffPre + "Y_DIST", kEffSec, kEffPre, {m.arm_y}, false, "CG -> tilt axis along y_B, m"));
   out.push_back(Def(kEffPre + "Z_DIST", kEffSec, kEffPre, {m.arm_z}, false, "CG -> tilt axis along -z_B, m"));
   out.push_back(Def(kEffPre + "MAPPING", kEffSec, kEffPre, {Round15(M)}, false, "servo rad per PPRZ"));
-  out.push_back(Def(kEffPre + "PITCH_EFF_AT_60", kEffSec, kEffPre,
-                    {Round15(c.elevon_eff.pitch_fwd * M * kGScaling)}, false,
-                    "elevon pitch effectiveness x 1000 per PPRZ in forward attitude"));
-  out.push_back(Def(kEffPre + "YAW_EFF_AT_60", kEffSec, kEffPre, {Round15(c.elevon_eff.yaw_fwd * M * kGScaling)},
-                    false, "elevon yaw effectiveness x 1000 per PPRZ in forward attitude"));
+  out.push_back(From(Def(kEffPre + "PITCH_EFF_AT_60", kEffSec, kEffPre,
+                         {Round15(c.elevon_eff.pitch_fwd * M * kGScaling)}, false,
+                         "elevon pitch effectiveness x 1000 per PPRZ in forward attitude"),
+                     {"controller.elevon_eff.pitch_fwd", "controller.model.max_tilt_deg"}));
+  out.push_back(From(Def(kEffPre + "YAW_EFF_AT_60", kEffSec, kEffPre, {Round15(c.elevon_eff.yaw_fwd * M * kGScaling)},
+                         false, "elevon yaw effectiveness x 1000 per PPRZ in forward attitude"),
+                     {"controller.elevon_eff.yaw_fwd", "controller.model.max_tilt_deg"}));
 
   // Guidance (no prefix)
   const auto& g = c.guidance;
@@ -302,6 +342,14 @@ std::vector<FirmwareDefine> FirmwareDefines(const SimConfig& cfg_in) {
                           "last breakpoint, rad (evenly spaced in between)")));
   out.push_back(exact(Def(kSchedPre + "TILT", kSchedSec, kSchedPre, ws.tilt_table(), true, "tilt weights")));
   out.push_back(exact(Def(kSchedPre + "ELEVON", kSchedSec, kSchedPre, ws.elevon_table(), true, "elevon weights")));
+  return out;
+}
+
+}  // namespace
+
+std::vector<FirmwareDefine> FirmwareDefines(const SimConfig& cfg) {
+  auto out = ComputeDefines(cfg);
+  if (const FirmwareDefine* d = FirstNonFinite(out)) throw ConfigError("<export>: " + NonFiniteText(*d));
   return out;
 }
 
@@ -878,19 +926,27 @@ class Importer {
     if (!(v > 0)) Fail(name, v, "must be > 0");
     return v;
   }
-  // Reads a scalar into `dst` (SI = file value * scale) and records the path.
+  // Reads a scalar into `dst` (SI = file value / divisor) and records the path.
+  // A divisor, not a reciprocal factor: 1 / divisor can overflow where the
+  // quotient does not (a subnormal mapping).
   void Set(const std::string& name, double& dst, const std::string& path, bool positive = false,
-           double scale = 1.0) {
+           double divisor = 1.0) {
     if (auto v = Num(name)) {
       if (positive) Positive(name, *v);
-      dst = Round15(*v * scale);
-      if (scale == 1.0) dst = *v;
+      dst = divisor == 1.0 ? *v : Round15(*v / divisor);
       Imported(name, {path});
     } else {
       res_.notes.push_back(name + ": not in the file, " + path + " kept");
     }
   }
   void Note(const std::string& s) { res_.notes.push_back(s); }
+  // One error line: `body` at the one define it comes from, or listing them.
+  std::string Attributed(const std::string& body, const std::set<std::string>& defines) const {
+    if (defines.size() == 1) return At(*defines.begin()) + ": " + body + " [define " + *defines.begin() + "]";
+    std::string from;
+    for (const auto& name : defines) from += (from.empty() ? "" : ", ") + name + " at " + At(name);
+    return d_.origin + ": " + body + (from.empty() ? " [not set by the file]" : " [defines " + from + "]");
+  }
   // Records the SimConfig paths set from define `name` (Source: a further define they depend on).
   void Source(const std::string& name, std::initializer_list<std::string> paths) {
     for (const auto& p : paths) source_[p].insert(name);
@@ -900,6 +956,7 @@ class Importer {
     Source(name, paths);
   }
   void ValidateImported() const;
+  void CheckExportable() const;
   void ReadPivotGains();
   void ReadSchedule();
   void CheckActuators();
@@ -937,16 +994,23 @@ void Importer::ValidateImported() const {
       for (std::string key; std::getline(ks, key, ',');)
         for (const auto& [path, from] : source_)
           if (names(path, Trim(key))) defines.insert(from.begin(), from.end());
-      if (defines.size() == 1) {
-        msg += "\n" + At(*defines.begin()) + ": " + body + " [define " + *defines.begin() + "]";
-      } else {
-        std::string from;
-        for (const auto& name : defines) from += (from.empty() ? "" : ", ") + name + " at " + At(name);
-        msg += "\n" + d_.origin + ": " + body + (from.empty() ? " [not set by the file]" : " [defines " + from + "]");
-      }
+      msg += "\n" + Attributed(body, defines);
     }
     throw ConfigError(msg);
   }
+}
+
+// The export of the imported values must be possible: a value the exporter
+// computes (e.g. ACT_RATE_LIMIT, divided by MAPPING) must stay finite.
+void Importer::CheckExportable() const {
+  const auto defs = ComputeDefines(res_.config);  // validated: ComputeDefines' own checks hold
+  const FirmwareDefine* d = FirstNonFinite(defs);
+  if (!d) return;
+  std::set<std::string> defines;
+  for (const auto& key : d->from)
+    for (const auto& [path, from] : source_)
+      if (path == key || (key.back() == '.' && path.rfind(key, 0) == 0)) defines.insert(from.begin(), from.end());
+  throw ConfigError(Attributed("the imported values do not export: " + NonFiniteText(*d), defines));
 }
 
 void Importer::CheckActuators() {
@@ -1183,8 +1247,8 @@ ImportResult Importer::Run() {
   Set(E + "K1", r.k1, "rotor.k1");
   Set(E + "K2", r.k2, "rotor.k2");
   Set(E + "K3", r.k3, "rotor.k3");
-  Set(E + "PITCH_EFF_AT_60", c.elevon_eff.pitch_fwd, "controller.elevon_eff.pitch_fwd", false, 1.0 / (kGScaling * M));
-  Set(E + "YAW_EFF_AT_60", c.elevon_eff.yaw_fwd, "controller.elevon_eff.yaw_fwd", false, 1.0 / (kGScaling * M));
+  Set(E + "PITCH_EFF_AT_60", c.elevon_eff.pitch_fwd, "controller.elevon_eff.pitch_fwd", false, kGScaling * M);
+  Set(E + "YAW_EFF_AT_60", c.elevon_eff.yaw_fwd, "controller.elevon_eff.yaw_fwd", false, kGScaling * M);
   // Values converted with the servo mapping (PPRZ -> rad) come from it too.
   for (const char* p : {"controller.elevon_eff.pitch_fwd", "controller.elevon_eff.yaw_fwd"})
     if (source_.count(p)) Source(E + "MAPPING", {p});
@@ -1338,6 +1402,7 @@ ImportResult Importer::Run() {
              " in the file, the weight schedule gives " + FormatNumber(want) + " at hover: derived, not imported");
     }
   }
+  CheckExportable();
   return std::move(res_);
 }
 

@@ -106,6 +106,9 @@ TEST(PaparazziFuzzRegressions, InvalidSeedsFailForTheirReason) {
       // harness like an error in the merge's own output ("fuzz.xml (merged)").
       {"invalid_value_quotes_merge_origin.xml",
        ":21: define STABILIZATION_INDI_REF_RATE_R value \"8fuzz.xml (merged)\": '8fuzz.xml (merged)' is not a number"},
+      // Found by the fuzzer: imported, but its export did not import (ACT_RATE_LIMIT = inf).
+      {"invalid_subnormal_mapping_does_not_export.xml",
+       "the imported values do not export: STABILIZATION_INDI_ACT_RATE_LIMIT = {inf, inf, 9600, 9600, inf, inf}"},
   };
   tiltsitter::testing::ExpectSeedsFailFor(kCorpusDir, Import, expected);
 }
@@ -255,6 +258,66 @@ TEST(PaparazziFuzzRegressions, KnotPitchesTakeNoUnitAttribute) {
                      ": define WEIGHT_SCHEDULE_TILT_KNOT_PITCH_DEG unit=\"deg\": the knot pitches are in deg by the name"),
             std::string::npos)
       << msg;
+}
+
+// A servo mapping of 4.9e-324 rad per PPRZ (the smallest double) imported: the
+// deflection limits come out as 4.7e-320 rad, and with no ACT_RATE_LIMIT in
+// the file (nor the elevon effectiveness rows) the model's servo rate is kept, which the export divides by the
+// mapping: ACT_RATE_LIMIT = inf, so the export did not import again. The
+// import now checks its values export, naming the defines the value comes from.
+TEST(PaparazziFuzzRegressions, ImportedValuesMustExport) {
+  const std::string mapping = "<define name=\"MAPPING\" value=\"";
+  // The default export with that mapping, without `drop` and the defines whose
+  // import divides by the mapping (those fail the parameter rules first).
+  auto tiny_mapping = [&](std::vector<std::string> drop) {
+    std::string xml = ExportAirframeXml(SimConfig{});
+    const size_t at = xml.find(mapping) + mapping.size();
+    xml.replace(at, xml.find('"', at) - at, "4.9e-324");
+    for (const char* name : {"PITCH_EFF_AT_60", "YAW_EFF_AT_60", "G1_PITCH", "G1_YAW"}) drop.push_back(name);
+    for (const auto& name : drop) {
+      const size_t line = xml.find("<define name=\"" + name + "\"");
+      EXPECT_NE(line, std::string::npos) << name;
+      if (line != std::string::npos) xml.erase(line, xml.find('\n', line) + 1 - line);
+    }
+    return xml;
+  };
+  const std::string xml = tiny_mapping({"ACT_RATE_LIMIT"});
+  const std::string msg = Import(xml);
+  ExpectEveryLineNames(msg, "f.xml");
+  EXPECT_NE(msg.find("f.xml: the imported values do not export: STABILIZATION_INDI_ACT_RATE_LIMIT = {inf, inf, 9600, "
+                     "9600, inf, inf}: must be finite (computed from controller.model.servo_rate, controller.indi.rate, "
+                     "controller.model.max_tilt_deg"),
+            std::string::npos)
+      << msg;
+  EXPECT_NE(msg.find("CTRL_EFF_CALC_MAPPING at f.xml:" + std::to_string(LineOf(xml, mapping))), std::string::npos)
+      << msg;
+  EXPECT_NE(msg.find("PERIODIC_FREQUENCY at f.xml:" + std::to_string(LineOf(xml, "PERIODIC_FREQUENCY"))),
+            std::string::npos)
+      << msg;
+  // With the file's rate limit the same mapping exports: the servo rate comes
+  // from the file through the mapping, and the export divides it back out.
+  const std::string with_limit = tiny_mapping({});
+  ASSERT_EQ(Import(with_limit), "");
+  const ImportResult r = ImportAirframe(with_limit, "f.xml", SimConfig{});
+  EXPECT_EQ(Import(ExportAirframeXml(r.config)), "");
+}
+
+// The exporter's own check, for a config from TOML: a value computed from
+// valid parameters that leaves the range of a double is an error naming the
+// define and the keys, not "inf" written into the firmware file.
+TEST(PaparazziFuzzRegressions, ExportRejectsAComputedValueThatIsNotFinite) {
+  SimConfig c;
+  c.controller.pivot.weight_tilt = 1e-160;  // WEIGHT_S = (63 deg / weight_tilt)^2 = 1.2e320
+  ASSERT_NO_THROW(Validate(c, "x.toml"));
+  std::string msg;
+  try {
+    ExportAirframeXml(c);
+  } catch (const ConfigError& e) {
+    msg = e.what();
+  }
+  EXPECT_EQ(msg, "<export>: STABILIZATION_INDI_WEIGHT_S = inf: must be finite (computed from "
+                 "controller.pivot.weight_tilt_deg: values whose combination exceeds the range of a double)");
+  EXPECT_THROW(ExportCHeader(c), ConfigError);
 }
 
 }  // namespace

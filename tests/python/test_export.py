@@ -233,3 +233,22 @@ def test_bad_airframe_names_file_line_define(tmp_path):
     r = run("import-airframe", str(bad), "-o", str(out))
     line = next(i + 1 for i, l in enumerate(cases["NaN"].splitlines()) if 'name="REF_ERR_P"' in l)
     assert f"bad.xml:{line}:" in r.stderr and "STABILIZATION_INDI_REF_ERR_P" in r.stderr
+
+
+@pytest.mark.parametrize("toml, needle", [
+    # (63 deg / weight_tilt)^2 leaves the range of a double
+    ("[controller.pivot]\nweight_tilt_deg = 1e-160\n",
+     ": cannot export: STABILIZATION_INDI_WEIGHT_S = inf: must be finite (computed from "
+     "controller.pivot.weight_tilt_deg"),
+    ("[controller.model]\nmax_tilt_deg = 60.0\n",
+     ": cannot export: controller.model: max_tilt_deg = 60, max_elevon_deg = 63: must be equal"),
+])
+@pytest.mark.parametrize("fmt", ["paparazzi", "c-header"])
+def test_parameters_the_firmware_cannot_take_name_the_file(toml, needle, fmt, tmp_path):
+    params = tmp_path / "p.toml"
+    params.write_text(toml)
+    out = tmp_path / "out"
+    r = run("export", str(params), "--format", fmt, "-o", str(out))
+    assert r.returncode == 1
+    assert f"{params}{needle}" in r.stderr, r.stderr
+    assert not out.exists()

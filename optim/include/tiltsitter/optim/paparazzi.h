@@ -39,12 +39,17 @@ struct FirmwareDefine {
   std::string unit;             // unit attribute written ("", "deg", "deg/s")
   std::string doc;              // one line: meaning and SI unit in the firmware
   bool exact = false;           // numbers written with all digits (schedule table)
+  // Config keys a computed value comes from (a key ending in '.' stands for its
+  // section); empty for a value written as the config holds it.
+  std::vector<std::string> from;
   // Values in the firmware's code units (rad, rad/s): `values` converted from `unit`.
   std::vector<double> CodeValues() const;
 };
 
 // The firmware values of `cfg`, in the order written. Throws ConfigError when
-// `cfg` cannot be represented (e.g. different tilt and elevon limits: one MAPPING).
+// `cfg` cannot be represented (e.g. different tilt and elevon limits: one MAPPING;
+// a computed value that is not finite, e.g. a rate limit divided by a servo
+// mapping of 1e-320 rad per PPRZ).
 std::vector<FirmwareDefine> FirmwareDefines(const SimConfig& cfg);
 
 // Number text of the exporter: shortest round-trip decimal of `v`.
