@@ -1123,6 +1123,10 @@ void Importer::ReadPivotGains() {
     }
   } else if (gt || gq) {
     throw ConfigError(d_.origin + ": defines " + nt + " and " + nq + ": both or neither must be given");
+  } else if (gi) {
+    // Without the pair it would be ignored, and the file would mean a gain it does not hold.
+    throw ConfigError(At(ni) + ": define " + ni + " value " + FormatNumber(*gi) + ": given without " + nt + " and " +
+                      nq + " (it adds to GAIN_THETA: give it with both, or leave it out)");
   }
   const std::string nc = I + "TAKEOFF_CUTOFF_Q";
   if (auto fc = Num(nc)) {

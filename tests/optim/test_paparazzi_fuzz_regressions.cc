@@ -109,6 +109,10 @@ TEST(PaparazziFuzzRegressions, InvalidSeedsFailForTheirReason) {
       // Found by the fuzzer: imported, but its export did not import (ACT_RATE_LIMIT = inf).
       {"invalid_subnormal_mapping_does_not_export.xml",
        "the imported values do not export: STABILIZATION_INDI_ACT_RATE_LIMIT = {inf, inf, 9600, 9600, inf, inf}"},
+      // Found by the fuzzer: GAIN_I alone was ignored, so the merge kept its text,
+      // and the next merge (now with GAIN_THETA and GAIN_Q) changed it.
+      {"invalid_pivot_gain_i_alone.xml",
+       ":13: define STABILIZATION_INDI_PIVOT_GAIN_I value 0.2: given without STABILIZATION_INDI_PIVOT_GAIN_THETA"},
   };
   tiltsitter::testing::ExpectSeedsFailFor(kCorpusDir, Import, expected);
 }
@@ -318,6 +322,36 @@ TEST(PaparazziFuzzRegressions, ExportRejectsAComputedValueThatIsNotFinite) {
   EXPECT_EQ(msg, "<export>: STABILIZATION_INDI_WEIGHT_S = inf: must be finite (computed from "
                  "controller.pivot.weight_tilt_deg: values whose combination exceeds the range of a double)");
   EXPECT_THROW(ExportCHeader(c), ConfigError);
+}
+
+// Found by the fuzzer: a file with PIVOT_GAIN_I but neither GAIN_THETA nor
+// GAIN_Q imported with GAIN_I ignored; its import, exported, has GAIN_I = 0 (the
+// paper form), so the merge of the same values took the file's 0.2 as meaning 0
+// and kept it, while adding GAIN_THETA and GAIN_Q; merging again then read the
+// three gains and changed GAIN_I. GAIN_I alone is now an import error, and the
+// merge writes every value into such a file, the same both times.
+TEST(PaparazziFuzzRegressions, PivotIntegralGainAloneIsAnErrorAndMergesOnce) {
+  std::string xml = ExportAirframeXml(SimConfig{});
+  for (const char* name : {"PIVOT_GAIN_THETA", "PIVOT_GAIN_Q"}) {
+    const size_t line = xml.find("<define name=\"" + std::string(name) + "\"");
+    ASSERT_NE(line, std::string::npos) << name;
+    xml.erase(line, xml.find('\n', line) + 1 - line);
+  }
+  const std::string gi = "<define name=\"PIVOT_GAIN_I\" value=\"0\"";
+  ASSERT_NE(xml.find(gi), std::string::npos);
+  xml.replace(xml.find(gi), gi.size(), "<define name=\"PIVOT_GAIN_I\" value=\"0.2\"");
+  const std::string msg = Import(xml);
+  EXPECT_EQ(msg.rfind("f.xml:" + std::to_string(LineOf(xml, "PIVOT_GAIN_I")) +
+                          ": define STABILIZATION_INDI_PIVOT_GAIN_I value 0.2: given without",
+                      0),
+            0u)
+      << msg;
+  std::string once, twice;
+  ASSERT_EQ(Merge(xml, SimConfig{}, &once), "");
+  ASSERT_EQ(Merge(once, SimConfig{}, &twice), "");
+  EXPECT_EQ(once, twice);
+  EXPECT_NE(once.find("<define name=\"PIVOT_GAIN_I\" value=\"0\""), std::string::npos);
+  EXPECT_EQ(Import(once), "");
 }
 
 }  // namespace
