@@ -480,6 +480,29 @@ class ClimbDescent(Experiment):
         reached = {v: sum(bool(((r["log"]["leg"] == 3) & (r["log"]["phase"] == PHASE_FLIGHT)).any()) for r in rs[v])
                    for v in rs}
         n = len(self.seeds())
+        # How much elevon travel the E-tailsitter uses on each leg (mean |deflection| / limit, in
+        # flight) and its thrust on the descent leg relative to the hover before it: the margin it had.
+        from . import load_config
+        max_elevon = math.radians({f["path"]: f["value"] for f in load_config(params).fields()}
+                                  ["actuators.max_elevon_deg"])
+        travel, thrust_drop = {1: [], 2: []}, []
+        for r in rs["e"]:
+            log = r["log"]
+            fly = log["phase"] == PHASE_FLIGHT
+            use = 0.5 * (np.abs(log["act_elevon_L"]) + np.abs(log["act_elevon_R"])) / max_elevon
+            thr = log["act_thrust_L"] + log["act_thrust_R"]
+            for leg in travel:
+                if (fly & (log["leg"] == leg)).any():
+                    travel[leg].append(float(use[fly & (log["leg"] == leg)].mean()))
+            if (fly & (log["leg"] == 2)).any() and (fly & (log["leg"] == 3)).any():
+                thrust_drop.append(float(thr[fly & (log["leg"] == 3)].mean() / thr[fly & (log["leg"] == 2)].mean()))
+        e_margin = (f"the model's E-tailsitter uses {100 * _mean(travel[1]):.0f} % of its elevon travel in the climb "
+                    f"and {100 * _mean(travel[2]):.0f} % hovering at the top (the 4 m/s wind on the upright wing); "
+                    f"descending, its rotors give {100 * _mean(thrust_drop):.0f} % of the hover thrust, the "
+                    "slipstream that gives the elevons their hover authority weakens, the elevons saturate and it "
+                    "pitches over and hits the ground instead of drifting 2.7 m. Its hover elevon effectiveness is "
+                    "half the flight-test value (6.5 vs 13.1 (rad/s^2)/rad per elevon, docs/model.md)"
+                    if travel[1] and travel[2] and thrust_drop else None)
         reversed_why = ("in reversed flow the model's elevons keep only reversed_flap_factor of their effect and "
                         "the E-tailsitter's descent ends on the ground, so its error covers the whole divergence "
                         "rather than a recovered path.")
@@ -516,16 +539,14 @@ class ClimbDescent(Experiment):
                             else "no E-tailsitter flight reached the descent: " + e_lost)),
             claim_row(self.name, "E completes the climb and descent", "yes (2.7 m off the path)",
                       f"{done['e']}/{n} seeds", done["e"] == n,
-                      (e_lost if reached["e"] < n else
-                       "the model's E-tailsitter loses the descent to elevon saturation and hits the ground "
-                       "instead of drifting 2.7 m: the model's hover elevon effectiveness is half the flight-test "
-                       "value (6.5 vs 13.1 (rad/s^2)/rad per elevon, docs/model.md), so it has less margin than "
-                       "the real aircraft."), done["e"] / n),
+                      (e_lost if reached["e"] < n or e_margin is None else e_margin + "."), done["e"] / n),
             claim_row(self.name, "TRE completes the climb and descent", "yes", f"{done['tre']}/{n} seeds",
                       done["tre"] == n, "the TRE failed on some seeds.", done["tre"] / n),
         ]
         figs = [self._plot(rs, out)]
-        data = {"error_m": err, "descent_elevon_saturation": desc_sat, "completed": done, "seeds": self.seeds()}
+        data = {"error_m": err, "descent_elevon_saturation": desc_sat, "completed": done, "seeds": self.seeds(),
+                "e_elevon_travel_used": {"climb": _mean(travel[1]), "hover_at_top": _mean(travel[2])},
+                "e_descent_thrust_over_hover": _mean(thrust_drop)}
         return rows, figs, data
 
     def _plot(self, rs, out):
