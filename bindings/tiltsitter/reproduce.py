@@ -398,7 +398,7 @@ class Mission(Experiment):
         n_ok = sum(r["summary"]["success"] for r in rs)
         cruise = _mean([r["summary"]["cruise_airspeed"]["mean"] for r in rs if r["summary"]["cruise_airspeed"]["samples"]])
         sat = [r["summary"]["saturation_fraction"]["any"] for r in rs]
-        episodes, longest, where = 0, 0.0, []
+        episodes, longest, where, delays = 0, 0.0, [], []
         for s, r in zip(self.seeds(), rs):
             log = r["log"]
             m = np.zeros_like(log["t"], dtype=bool)
@@ -411,9 +411,21 @@ class Mission(Experiment):
                 i = int(np.searchsorted(log["t"], a))
                 which = [n for n in ("tilt", "elevon", "thrust") if
                          ((log["t"] >= a) & (log["t"] <= b) & ((log[f"sat_{n}_L"] > 0) | (log[f"sat_{n}_R"] > 0))).any()]
+                # The plan's last leg switch before the episode, and how far the attitude
+                # reference moved between it and the episode's start.
+                switch = np.flatnonzero(np.diff(log["leg"][:i + 1]) != 0)
+                after = ""
+                if switch.size:
+                    j = int(switch[-1]) + 1
+                    seg = slice(j - 1, i + 1)  # from the last sample of the previous leg
+                    swing = lambda k: np.degrees(np.ptp(log[k][seg]))
+                    delays.append(float(log["t"][i] - log["t"][j]))
+                    after = (f", {delays[-1]:.2f} s after the plan switched to leg {int(log['leg'][j])} "
+                             f"(attitude reference range {swing('ref_pitch'):.0f} deg in pitch, "
+                             f"{swing('ref_roll'):.0f} deg in roll since)")
                 where.append(f"seed {s} t = {a:.1f}-{b:.1f} s: {'/'.join(which)} at pitch "
                              f"{np.degrees(log['pitch'][i]):.0f} deg, {log['airspeed'][i]:.1f} m/s, "
-                             f"wind {np.hypot(log['wind_N'][i], log['wind_E'][i]):.1f} m/s")
+                             f"wind {np.hypot(log['wind_N'][i], log['wind_E'][i]):.1f} m/s{after}")
         fails = [f"seed {s}: {r['summary']['failure']}" for s, r in zip(self.seeds(), rs) if not r["summary"]["success"]]
         rows = [
             claim_row(self.name, "mission completed (4 waypoints, pivot landing at rest)", "yes",
@@ -424,9 +436,13 @@ class Mission(Experiment):
                       f"{100 * _mean(sat):.2f} % of control steps ({episodes} episodes, longest {longest:.2f} s)",
                       max(sat) == 0.0,
                       "short saturations, the paper's flight had none (first two per seed: " + "; ".join(where)
-                      + "). A likely cause (not isolated): the controller's "
-                      "elevon model is the paper's schedule while the plant's elevons differ from it (docs/model.md), "
-                      "so the allocation is not matched to the plant as on the real aircraft.",
+                      + ")." + (f" Each of these starts within {max(delays):.1f} s of a leg switch, where the plan "
+                                "changes the course at once (a 90 deg turn at a waypoint, the stop after the last "
+                                "one, the start of the transition) and the guidance's references step (no rate "
+                                "limit on them); in forward flight the pitch demand goes "
+                                "to the elevons first (forward-flight weights), which reach their limit before the "
+                                "WLS moves it to the tilts. The paper does not give its plan at this detail."
+                                if delays and len(delays) == len(where) and max(delays) <= 2.0 else ""),
                       _mean(sat)),
         ]
         r0 = rs[0]
