@@ -66,27 +66,41 @@ FirmwareDefine From(FirmwareDefine d, std::vector<std::string> from) {
   return d;
 }
 
-// The first define with a value that is not finite (a computed value out of
-// the range of a double), or nullptr.
-const FirmwareDefine* FirstNonFinite(const std::vector<FirmwareDefine>& defs) {
-  for (const auto& d : defs)
-    for (double v : d.values)
-      if (!std::isfinite(v)) return &d;
-  return nullptr;
-}
-
-// "D = value: must be finite (computed from a, b)".
-std::string NonFiniteText(const FirmwareDefine& d) {
-  std::string keys;
-  for (const auto& k : d.from) keys += (keys.empty() ? "" : ", ") + (k.back() == '.' ? k + "*" : k);
-  return d.name + " = " + FormatValue(d) + ": must be finite (computed from " + keys +
-         ": values whose combination exceeds the range of a double)";
-}
-
 const std::string kIndiSec = "STABILIZATION_ATTITUDE_INDI", kIndiPre = "STABILIZATION_INDI_";
+const std::string kPivotGainTheta = kIndiPre + "PIVOT_GAIN_THETA", kPivotGainQ = kIndiPre + "PIVOT_GAIN_Q";
 const std::string kEffSec = "CONTROL_EFFECTIVENESS", kEffPre = "CTRL_EFF_CALC_";
 const std::string kGuidSec = "GUIDANCE_INDI";
 const std::string kSchedSec = "TILTSITTER_WEIGHT_SCHEDULE", kSchedPre = "WEIGHT_SCHEDULE_";
+
+// A computed define the file could not hold: the define and the rule it breaks.
+struct Unexportable {
+  const FirmwareDefine* define = nullptr;
+  std::string rule;
+};
+
+// The first computed define that the importer would refuse: a value that is
+// not finite (out of the range of a double), or a pivot torque gain computed
+// from the paper-form gains outside the bounds of the firmware form. `define`
+// is nullptr when every value can be written.
+Unexportable FirstUnexportable(const std::vector<FirmwareDefine>& defs) {
+  for (const auto& d : defs) {
+    if (d.from.empty()) continue;  // written as the validated config holds it
+    for (double v : d.values)
+      if (!std::isfinite(v)) return {&d, "must be finite"};
+    const bool torque_gain = d.name == kPivotGainTheta || d.name == kPivotGainQ;
+    for (double v : d.values)
+      if (torque_gain && !(v >= 0 && v <= kMaxPivotTorqueGain))
+        return {&d, "must be in [0, " + FormatNumber(kMaxPivotTorqueGain) + "] as a firmware-form gain"};
+  }
+  return {};
+}
+
+// "D = value: rule (computed from a, b)".
+std::string UnexportableText(const Unexportable& u) {
+  std::string keys;
+  for (const auto& k : u.define->from) keys += (keys.empty() ? "" : ", ") + (k.back() == '.' ? k + "*" : k);
+  return u.define->name + " = " + FormatValue(*u.define) + ": " + u.rule + " (computed from " + keys + ")";
+}
 
 double Mapping(const SimConfig& cfg) { return cfg.controller.model.max_tilt / kPprzMax; }
 
@@ -349,7 +363,7 @@ std::vector<FirmwareDefine> ComputeDefines(const SimConfig& cfg_in) {
 
 std::vector<FirmwareDefine> FirmwareDefines(const SimConfig& cfg) {
   auto out = ComputeDefines(cfg);
-  if (const FirmwareDefine* d = FirstNonFinite(out)) throw ConfigError("<export>: " + NonFiniteText(*d));
+  if (const Unexportable u = FirstUnexportable(out); u.define) throw ConfigError("<export>: " + UnexportableText(u));
   return out;
 }
 
@@ -1000,17 +1014,18 @@ void Importer::ValidateImported() const {
   }
 }
 
-// The export of the imported values must be possible: a value the exporter
-// computes (e.g. ACT_RATE_LIMIT, divided by MAPPING) must stay finite.
+// The export of the imported values must import again: a value the exporter
+// computes (e.g. ACT_RATE_LIMIT, divided by MAPPING; the pivot torque gains from
+// k1, k2 and the inertia) must be one the importer takes.
 void Importer::CheckExportable() const {
   const auto defs = ComputeDefines(res_.config);  // validated: ComputeDefines' own checks hold
-  const FirmwareDefine* d = FirstNonFinite(defs);
-  if (!d) return;
+  const Unexportable u = FirstUnexportable(defs);
+  if (!u.define) return;
   std::set<std::string> defines;
-  for (const auto& key : d->from)
+  for (const auto& key : u.define->from)
     for (const auto& [path, from] : source_)
       if (path == key || (key.back() == '.' && path.rfind(key, 0) == 0)) defines.insert(from.begin(), from.end());
-  throw ConfigError(Attributed("the imported values do not export: " + NonFiniteText(*d), defines));
+  throw ConfigError(Attributed("the imported values do not export: " + UnexportableText(u), defines));
 }
 
 void Importer::CheckActuators() {

@@ -109,6 +109,10 @@ TEST(PaparazziFuzzRegressions, InvalidSeedsFailForTheirReason) {
       // Found by the fuzzer: imported, but its export did not import (ACT_RATE_LIMIT = inf).
       {"invalid_subnormal_mapping_does_not_export.xml",
        "the imported values do not export: STABILIZATION_INDI_ACT_RATE_LIMIT = {inf, inf, 9600, 9600, inf, inf}"},
+      // Found by the fuzzer: no pivot gains in the file and I_YY = 1.0031, so the base's
+      // k1, k2 exported as PIVOT_GAIN_THETA = 30.4, beyond the importer's [0, 10].
+      {"invalid_pivot_inertia_gains_do_not_export.xml",
+       "the imported values do not export: STABILIZATION_INDI_PIVOT_GAIN_THETA = 30.4432848: must be in [0, 10]"},
       // Found by the fuzzer: GAIN_I alone was ignored, so the merge kept its text,
       // and the next merge (now with GAIN_THETA and GAIN_Q) changed it.
       {"invalid_pivot_gain_i_alone.xml",
@@ -320,7 +324,7 @@ TEST(PaparazziFuzzRegressions, ExportRejectsAComputedValueThatIsNotFinite) {
     msg = e.what();
   }
   EXPECT_EQ(msg, "<export>: STABILIZATION_INDI_WEIGHT_S = inf: must be finite (computed from "
-                 "controller.pivot.weight_tilt_deg: values whose combination exceeds the range of a double)");
+                 "controller.pivot.weight_tilt_deg)");
   EXPECT_THROW(ExportCHeader(c), ConfigError);
 }
 
@@ -352,6 +356,43 @@ TEST(PaparazziFuzzRegressions, PivotIntegralGainAloneIsAnErrorAndMergesOnce) {
   EXPECT_EQ(once, twice);
   EXPECT_NE(once.find("<define name=\"PIVOT_GAIN_I\" value=\"0\""), std::string::npos);
   EXPECT_EQ(Import(once), "");
+}
+
+// Found by the fuzzer: a file without pivot gains keeps the base's k1, k2 (the
+// paper form), which the export writes as torque gains I' k1 k2 and I' (k1 + k2)
+// with the file's inertia; with I_YY = 1.0031 kg m^2, GAIN_THETA = 30.4, which
+// the importer refuses (the firmware-form bound [0, 10]). The import now names
+// the defines the gains come from; the export of such a TOML config names the keys.
+TEST(PaparazziFuzzRegressions, PivotTorqueGainsThatExportOutOfBoundsAreAnError) {
+  std::string xml = Edited("name=\"I_YY\" value=\"0.0031\"", "name=\"I_YY\" value=\"1.0031\"");
+  for (const char* name : {"PIVOT_GAIN_THETA", "PIVOT_GAIN_Q", "PIVOT_GAIN_I"}) {
+    const size_t line = xml.find("<define name=\"" + std::string(name) + "\"");
+    ASSERT_NE(line, std::string::npos) << name;
+    xml.erase(line, xml.find('\n', line) + 1 - line);
+  }
+  const std::string msg = Import(xml);
+  ExpectEveryLineNames(msg, "f.xml");
+  EXPECT_NE(msg.find("f.xml: the imported values do not export: STABILIZATION_INDI_PIVOT_GAIN_THETA = 30.4432848: "
+                     "must be in [0, 10] as a firmware-form gain (computed from controller.model.iyy, "
+                     "controller.model.mass, controller.pivot.l2, controller.pivot.k1, controller.pivot.k2)"),
+            std::string::npos)
+      << msg;
+  EXPECT_NE(msg.find("CTRL_EFF_CALC_I_YY at f.xml:" + std::to_string(LineOf(xml, "name=\"I_YY\""))),
+            std::string::npos)
+      << msg;
+  SimConfig c;
+  c.controller.model.iyy = 1.0031;
+  ASSERT_NO_THROW(Validate(c, "x.toml"));
+  try {
+    ExportAirframeXml(c);
+    ADD_FAILURE() << "exported a pivot gain beyond the bound";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("<export>: STABILIZATION_INDI_PIVOT_GAIN_THETA = 30.4432848: must be in "
+                                          "[0, 10]",
+                                          0),
+              0u)
+        << e.what();
+  }
 }
 
 }  // namespace
