@@ -16,20 +16,18 @@ baseline position loop helps it); --action-mode actuators trains on the six
 actuators instead. The episode is the Hover task's 10 s in calm air,
 started within 1 m of the target.
 
-Expected result (rates mode): gamma 0.998 and 6.8 M steps (the defaults; 27
+Expected result (rates mode): gamma 0.998 and 6.8 M steps (the defaults; 26
 min on the idle 2-core machine): the mean training-episode return rises from
-the random policy's -520 (it leaves the 10 m arena after about 3 s) to about
-+560; the final evaluation (deterministic policy, 10 calm episodes of 10 s
-started exactly 1 m from the target, task option reset_distance) gives a
-position RMS of 0.43 m on average (0.35-0.52 m per episode, all 10 survive),
-against 4.51 m for random actions (no episode survives). Shorter horizons
-did worse in 25 min on a shared machine: gamma 0.995, 3.7 M steps: 0.53 m
-(0.32-1.08); gamma 0.99, 2.15 M steps: 0.80 m (0.28-2.24; slow episodes
-converge, then drift off). The budget is 30 min; --max-minutes stops a run
-early. The smoke mode only checks the pipeline. These figures were measured
-before the force model's slipstream deflection (it moves the wash only through
-the small in-plane airspeeds of a hover) and before the vectorised plant step
-(the vector env is now about 1.3x faster: bench/bench_envs.py); not re-run since.
+the random policy's -467 (it leaves the 10 m arena after about 3 s) to about
++725 (from 2 M steps on it stays at 540-790, mean 690); the final evaluation (deterministic
+policy, 10 calm episodes of 10 s started exactly 1 m from the target, task
+option reset_distance) gives a position RMS of 0.41 m on average (0.29-0.63 m
+per episode, all 10 survive), against 3.85 m for random actions (no episode
+survives). Shorter horizons did worse in 25 min on a shared machine (measured
+on the force model before its slipstream deflection): gamma 0.995, 3.7 M
+steps: 0.53 m (0.32-1.08); gamma 0.99, 2.15 M steps: 0.80 m (0.28-2.24; slow
+episodes converge, then drift off). The budget is 30 min; --max-minutes stops
+a run early. The smoke mode only checks the pipeline.
 """
 from __future__ import annotations
 
