@@ -480,6 +480,15 @@ void Parse(Doc& d) {
     const size_t off = std::min<size_t>(static_cast<size_t>(std::max<ptrdiff_t>(r.offset, 0)), d.text.size());
     throw ConfigError(d.origin + ":" + std::to_string(d.Line(off)) + ": malformed XML: " + r.description());
   }
+  // pugixml accepts several top-level elements; XML has one root element (a second
+  // <airframe> would be found by some lookups and not by others).
+  int roots = 0;
+  for (pugi::xml_node n = d.doc.first_child(); n; n = n.next_sibling()) {
+    if (n.type() == pugi::node_element && ++roots > 1) {
+      throw ConfigError(d.origin + ":" + std::to_string(d.Line(static_cast<size_t>(n.offset_debug()))) +
+                        ": malformed XML: a second root element <" + n.name() + "> (a document has one)");
+    }
+  }
   // pugixml accepts an attribute given twice; XML does not (and which one counts would be ambiguous).
   std::vector<pugi::xml_node> stack = {d.doc};
   while (!stack.empty()) {

@@ -113,6 +113,9 @@ TEST(PaparazziFuzzRegressions, InvalidSeedsFailForTheirReason) {
       // k1, k2 exported as PIVOT_GAIN_THETA = 30.4, beyond the importer's [0, 10].
       {"invalid_pivot_inertia_gains_do_not_export.xml",
        "the imported values do not export: STABILIZATION_INDI_PIVOT_GAIN_THETA = 30.4432848: must be in [0, 10]"},
+      // Found by the fuzzer: an export followed by text and a second <airframe>; the
+      // merge edited defines of the second one while the check read the first.
+      {"invalid_second_root_element.xml", ":94: malformed XML: a second root element <airframe>"},
       // Found by the fuzzer: GAIN_I alone was ignored, so the merge kept its text,
       // and the next merge (now with GAIN_THETA and GAIN_Q) changed it.
       {"invalid_pivot_gain_i_alone.xml",
@@ -393,6 +396,23 @@ TEST(PaparazziFuzzRegressions, PivotTorqueGainsThatExportOutOfBoundsAreAnError) 
               0u)
         << e.what();
   }
+}
+
+// Found by the fuzzer: pugixml parses a document with two top-level elements
+// (here the exporter's file, then text and a hand-written skeleton). The merge
+// found the guidance <module> of the second <airframe> by an XPath search of the
+// whole document and edited its defines, while the sections it added and the
+// harness's check used the first: a value went missing. XML allows one root
+// element: a second one is now malformed XML, at its line.
+TEST(PaparazziFuzzRegressions, OneRootElementOnly) {
+  const std::string xml = ExportAirframeXml(SimConfig{});
+  const std::string doc = xml + "<airframe name=\"other\">\n  <firmware name=\"rotorcraft\"/>\n</airframe>\n";
+  const int second = 1 + static_cast<int>(std::count(xml.begin(), xml.end(), '\n'));
+  const std::string want = "f.xml:" + std::to_string(second) + ": malformed XML: a second root element <airframe>";
+  EXPECT_EQ(Import(doc).rfind(want, 0), 0u) << Import(doc);
+  EXPECT_EQ(Merge(doc, SimConfig{}).rfind(want, 0), 0u) << Merge(doc, SimConfig{});
+  // Comments, processing instructions and white space around the root stay allowed.
+  EXPECT_EQ(Import("<!-- before -->\n" + xml + "\n<!-- after -->\n<?pi x?>\n  \n"), "");
 }
 
 }  // namespace

@@ -1,0 +1,235 @@
+<?xml version="1.0"?>
+<!-- Controller parameters exported by tiltsitter (docs/paparazzi.md): actuator order
+     tilt_L, tilt_R, motor_R, motor_L, elevon_L, elevon_R; PPRZ units; G1/G2 x 1000.
+     To merge them into a full airframe file, use the export command with its airframe option. -->
+<airframe name="tiltsitter">
+  <firmware name="rotorcraft">
+    <configure name="PERIODIC_FREQUENCY" value="500"/>
+  </firmware>
+
+  <section name="STABILIZATION_ATTITUDE_INDI" prefix="STABILIZATION_INDI_">
+    <define name="G1_ROLL" value="{0, 0, -15.8342354518833, 15.8342354518833, 0, 0}"/> <!-- effectiveness x 1000 ai) (T[i+1] - T[i]). The shape defines are for re-import only. -->
+    <define name="HOVER_END" value="-45" unit="deg"/> <!-- cosine: hover weights above -->
+    <define name="FWD_START" value="-75" unit="deg"/> <!-- cosine: forward weights below     <define naem="TABLE_STEP" value="2.5" unit="deg"/> <!-- breakpoint spacing -->
+    <define name="TILT_SHAPE" value="cosine" type="string"/> <!-- shape of the TILT curve (cosine | smoothstep | pchip); the table below is what flies -->
+    <define name="ELEVON_SHAPE" value="cosine" e="{1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 0.9914448613738104, 0.9659258262890682, 0.92387953251óÿÿÿ7, 0.8660254037844387, 0.7933533402912348, 0.7071067811865474, 0.6087614290087205, 0.5000000000000001, 0.38268343236509, 0.2588190451025212, 0.1305261922200515, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001}"/> <!-- tilt weights -->
+    <define name="ELEVON" value="{0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.008555138626189618, 0.0340741737109318, 0.07612046748871326, 0.1339745962155613, 0.20664665970876517, 0.29289321881345265, 0.39123857099127946, 0.4999999999999999, 0.617316567642695626, -1.56224642695626, 0, 0}"/> <!-- effectiveness x 1000 at hover trim, per PPRZ (tilt_L, tilt_R, motor_R, motor_L, elevon_L, elevon_R) -->
+    <define name="G2" value="{0, 0, 0, 0, 0, 0}"/> <!-- rotor spin-up yaw effectiveness: not modelled by the controller -->
+    <define name="REF_ERR_P" value="80"/> <!-- 1/s^2 -->
+    <define name="REF_ERR_Q" valut="rad/s"/>
+    <define name="ACT_IS_SERVO" value="{1, 1, 0, 0, 1, 1}"/>
+    <define name="G1_ROLL" value="{0, 0, -15.8342354518833, 15.8342354518833, 0, 0}"/>
+    <define name="G1_PITCH" value="{6.19933831317977, 6.19933831317977, 0, 0, -1.50043774132388, 1.50043774132388}"/>
+    <define name="G1_YAW" value="{-3.72711733737838, 3.72711733737838, 0, 0, -1.80052528958865, -1.80052528958865}"/>
+    <define name="G1_THRUST" value="{0, 0, -1.56224642695626, -1.56224642695626, 0, 0}"/>
+    <define name="G2" value="{0, 0, 0, 0, 0, 0}"/>
+    <define name="REF_ERR_Q" value="90"/>
+    <define name="REF_ERR_R" value="79"/>
+    <define name="REF_RATE_P" value="8"/>
+    <define name="REF_RATE_Q" value="8"/>
+    <define name="REF_RATE_R" value="8"/>
+    <define name="MAX_Q" value="100" unit="deg/s"/>
+    <define name="MAX_R" value="100" unit="deg/s"/>
+    <define name="ACT_FREQ" value="{307.692307692308, 307.692307692308, 141.442715700141, 141.442715700141, 307.692307692308, 307.692307692308}"/>
+    <define name="ACT_RATE_LIMIT" value="{218.968099076283, 218INDI_NUM_ACT.968099076283, 9600, 9600, 218.968099076283, 218.968099076283}"/>
+    <define name="WLS_PRIORITIES" value="{10, 10, 0.1, 1}"/>
+    <define name="WLS_WU" value="{0.001, 0.001, 0.001, 0.001, 1, 1}"/>
+    <define name="PIVOT_GAIN_THETA" value="0.4432848"/>
+    <define name="PIVOT_GAIN_Q" value="0.19209008"/>
+    <define name="PIVOT_GAIN_I" value="0"/>
+    <define name="L1" value="0.23"/>
+    <define name="L2" value="0.16"/>
+    <define name="WEIGHT_T" value="8.56"/>
+    <define name="WEIGHT_S" value="1"/>
+    <define name="WU_ALPHA" value="0.005"/>
+  </section>
+
+  <section name="CONTROL_EFFECTIVENESS" prefix="CTRL_EFF_CALC_">
+    <define name="MASS" value="0.4561"/>
+    <define name="I_XX" value="0.0072"/>
+    <define name="I_YY" value="0.0031"/>
+    <define name="I_ZZ" value="0.011"/>
+    <define name="K1" value="5e-08"/>
+    <define name="K2" value="3e-04"/>
+    <define name="K3" value="0.1486"/>
+    <define name="Y_DIST" value="0.16"/>
+    <define name="Z_DIST" value="0.075"/>
+    <define name="MAPPING" value="0.000114537232162128"/>
+    <define name="PITCH_EFF_AT_60" value="2.50034777809925"/>
+    <define name="YAW_EFF_AT_60" value="2.99973011032613"/>
+  </section>
+
+  <section name="SIMULATOR" prefix="NPS_">
+    <define name="ACTUATOR_NAMES" value="tilt_left, tilt_right, mot_right, mot_left, ele_left, ele_right" type="string[]"/>
+    <define name="NOTE" value="&lt;kept&gt; &amp; untouched"/>
+    <![CDATA[ raw <text> kept ]]>
+  </section>
+
+  <section name="MISC">
+    <define name="FWD_SIDESLIP_GAIN" value="0.06"/>
+  </section>
+
+  <section name="NAV">
+    <define name="NAV_CLIMB_VSPEED" value="1.5"/>
+    <define name="NAV_DESCEND_VSPEED" value="-0.8"/>
+  </section>
+
+  <section name="TILTSITTER_WEIGHT_SCHEDULE" prefix="WEIGHT_SCHEDULE_">
+    <define name="HOVER_END" value="-45" unit="deg"/>
+    <define name="FWD_START" value="-75" unit="deg"/>
+    <define name="W_MIN" value="0.001"/>
+    <define name="W_MAX" value="1"/>
+    <define name="TABLE_MIN" value="-120" unit="deg"/>
+    <define name="TABLE_MAX" value="30" unit="deg"/>
+    <define name="TABLE_STEP" value="2.5" unit="deg"/>
+    <define name="TILT_SHAPE" value="cosine" type="string"/>
+    <define name="ELEVON_SHAPE" value="cosine" type="string"/>
+    <define name="N" value="61"/>
+    <define name="PITCH_FIRST" value="-2.0943951023931953"/>
+    <define name="PITCH_LAST" value="0.5235987755982987"/>
+    <define name="TILT" value="{1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 0.9914448613738104, 0.9659258262890682, 0.9238795325112867, 0.8660254037844387, 0.7933533402912348, 0.7071067811865474, 0.6087614290087205, 0.5000000000000001, 0.38268343236509, 0.2588190451025212, 0.1305261922200515, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001}"/>
+    <define name="ELEVON" value="{0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.008555138626189618, 0.0340741737109318, 0.07612046748871326, 0.1339745962155613, 0.20664665970876517, 0.29289321881345265, 0.39123857099127946, 0.4999999999999999, 0.6173165676349099, 0.7411809548974788, 0.8694738077799485, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1}"/>
+  </section>
+</airframe>and-written airframe skeleton: firmware, modules, servos and a few sections, no tuned values. -->
+<airframe name="skeleton">
+  <firmware name="rotorcraft">
+    <target name="nps" board="pc"/>
+    <configure name="INDI_NUM_ACT" value="6"/>
+    <module name="stabilization" type="indi"/>
+    <module name="guidance" type="indi_hybrid">
+      <define name="GUIDANCE_INDI_POS_GAIN" value="0.6"/>
+      <define name="GUIDANCE_INDI_SPEED_GAIN" value="2"/>
+      <define name="GUIDANCE_INDI_POS_GAINZ" value="1.5"/>
+      <define name="GUIDANCE_INDI_SPEED_GAINZ" value="2.8"/>
+      <define name="GUIDANCE_INDI_HEADING_BANK_GAIN" value="15"/>
+      <define name="GUIDANCE_INDI_MAX_AIRSPEED" value="16"/>
+      <define name="GUIDANCE_INDI_PITCH_LIFT_EFF" value="0.12"/>
+      <define name="GUIDANCE_INDI_FILTER_CUTOFF" value="1"/>
+      <define name="GUIDANCE_INDI_HYBRID_WLS_PRIORITIES" value="{100, 100, 1}"/>
+      <define name="GUIDANCE_INDI_HYBRID_WU" value="{1, 1, 1}"/>
+    </module>
+    <configure name="PERIODIC_FREQUENCY" value="500"/>
+  </firmware>
+
+  <servos driver="Pwm">
+    <servo name="TILT_L" no="0" min="1000" neutral="1500" max="2000"/>
+    <servo name="TILT_R" no="1" min="1000" neutral="1500" max="2000"/>
+  </servos>
+
+  <commands>
+    <axis name="ROLL" failsafe_value="0"/>
+    <axis name="PITCH" failsafe_value="0"/>
+  </commands>
+
+  <section name="STABILIZATION_ATTITUDE_INDI" prefix="STABILIZATION_INDI_">
+    <define name="REF_ERR_P" value="80"/>
+    <define name="MAX_P" value="1.7453292519943295" unit="rad/s"/>
+    <define name="ACT_IS_SERVO" value="{1, 1, 0, 0, 1, 1}"/>
+    <define name="G1_ROLL" value="{0, 0, -15.8342354518833, 15.8342354518833, 0, 0}"/>
+    <define name="G1_PITCH" value="{6.19933831317977, 6.19933831317977, 0, 0, -1.50043774132388, 1.50043774132388}"/>
+    <define name="G1_YAW" value="{-3.72711733737838, 3.72711733737838, 0, 0, -1.80052528958865, -1.80052528958865}"/>
+    <define name="G1_THRUST" value="{0, 0, -1.56224642695626, -1.56224642695626, 0, 0}"/>
+    <define name="G2" value="{0, 0, 0, 0, 0, 0}"/>
+    <define name="REF_ERR_Q" value="90"/>
+    <define name="REF_ERR_R" value="79"/>
+    <define name="REF_RATE_P" value="8"/>
+    <define name="REF_RATE_Q" value="8"/>
+    <define name="REF_RATE_R" value="8"/>
+    <define name="MAX_Q" value="100" unit="deg/s"/>
+    <define name="MAX_R" value="100" unit="deg/s"/>
+    <define name="ACT_FREQ" value="{307.692307692308, 307.692307692308, 141.442715700141, 141.442715700141, 307.692307692308, 307.692307692308}"/>
+    <define name="ACT_RATE_LIMIT" value="{218.968099076283, 218INDI_NUM_ACT.968099076283, 9600, 9600, 218.968099076283, 218.968099076283}"/>
+    <define name="WLS_PRIORITIES" value="{10, 10, 0.1, 1}"/>
+    <define name="WLS_WU" value="{0.001, 0.001, 0.001, 0.001, 1, 1}"/>
+    <define name="PIVOT_GAIN_THETA" value="0.4432848"/>
+    <define name="PIVOT_GAIN_Q" value="0.19209008"/>
+    <define name="PIVOT_GAIN_I" value="0"/>
+    <define name="L1" value="0.23"/>
+    <define name="L2" value="0.16"/>
+    <define name="WEIGHT_T" value="8.56"/>
+    <define name="WEIGHT_S" value="1"/>
+    <define name="WU_ALPHA" value="0.005"/>
+  </section>
+
+  <section name="CONTROL_EFFECTIVENESS" prefix="CTRL_EFF_CALC_">
+    <define name="MASS" value="0.4561"/>
+    <define name="I_XX" value="0.0072"/>
+    <define name="I_YY" value="0.0031"/>
+    <define name="I_ZZ" value="0.011"/>
+    <define name="K1" value="5e-08"/>
+    <define name="K2" value="3e-04"/>
+    <define name="K3" value="0.1486"/>
+    <define name="Y_DIST" value="0.16"/>
+    <define name="Z_DIST" value="0.075"/>
+    <define name="MAPPING" value="0.000114537232162128"/>
+    <define name="PITCH_EFF_AT_60" value="2.50034777809925"/>
+    <define name="YAW_EFF_AT_60" value="2.99973011032613"/>
+  </section>
+
+  <section name="SIMULATOR" prefix="NPS_">
+    <define name="ACTUATOR_NAMES" value="tilt_left, tilt_right, mot_right, mot_left, ele_left, ele_right" type="string[]"/>
+    <define name="NOTE" value="&lt;kept&gt; &amp; untouched"/>
+    <![CDATA[ raw <text> kept ]]>
+  </section>
+
+  <section name="MISC">
+    <define name="FWD_SIDESLIP_GAIN" value="0.06"/>
+  </section>
+
+  <section name="NAV">
+    <define name="NAV_CLIMB_VSPEED" value="1.5"/>
+    <define name="NAV_DESCEND_VSPEED" value="-0.8"/>
+  </section>
+
+  <section name="TILTSITTER_WEIGHT_SCHEDULE" prefix="WEIGHT_SCHEDULE_">
+    <define name="HOVER_END" value="-45" unit="deg"/>
+    <define name="FWD_START" value="-75" unit="deg"/>
+    <define name="W_MIN" value="0.001"/>
+    <define name="W_MAX" value="1"/>
+    <define name="TABLE_MIN" value="-120" unit="deg"/>
+    <define name="TABLE_MAX" value="30" unit="deg"/>
+    <define name="TABLE_STEP" value="2.5" unit="deg"/>
+    <define name="TILT_SHAPE" value="cosine" type="string"/>
+    <define name="ELEVON_SHAPE" value="cosine" type="string"/>
+    <define name="N" value="61"/>
+    <define name="PITCH_FIRST" value="-2.0943951023931953"/>
+    <define name="PITCH_LAST" value="0.5235987755982987"/>
+ e="90"/> <!-- 1/s^2 -->
+    <define name="REF_ERR_R" value="80"/> <!-- 1/s^2 -->
+    <define name="REF_RATE_P" value="8"/> <!-- 1/s -->
+    <define name="REF_RATE_Q" value="8"/> <!-- 1/s -->
+    <define name="REF_RATE_R" value="8"/> <!-- 1/s -->
+    <define name="MAX_P" value="100" unit="deg/s"/> <!-- roll-rate setpoint limit -->
+    <define name="MAX_Q" value="100" unit="deg/s"/> <!-- pitch-rate setpoint limit -->
+    <define name="MAX_R" value="100" unit="deg/s"/> <!-- yaw-rate setpoint limit -->
+    <define name="ACT_FREQ" value="{307.692307692308, 307.692307692308, 141.442715700141, 141.442715700141, 307.692307692308, 307.692307692308}"/> <!-- first-order actuator bandwidth 1/tau, rad/s -->
+    <define name="ACT_RATE_LIMIT" value="{218.968099076283, 218.968099076283, 9600, 9600, 218.968099076283, 218.968099076283}"/> <!-- PPRZ per control step (motors: no limit) -->
+    <define name="ACT_IS_SERVO" value="{1, 1, 0, 0, 1, 1}"/> <!-- servo flags -->
+    <define name="WLS_PRIORITIES" value="{10, 10, 0.1, 1}"/> <!-- WLS output priorities (p, q, r, thrust) -->
+    <define name="WLS_WU" value="{0.001, 0.001, 0.001, 0.001, 1, 1}"/> <!-- WLS input weights at hover (tilt and elevon entries scheduled by the table below) -->
+    <define name="PIVOT_GAIN_THETA" value="0.77"/> <!-- pivot pitch-error torque gain, N m/rad -->
+    <define name="PIVOT_GAIN_Q" value="0.1"/> <!-- pivot pitch-rate torque gain, N m s/rad -->
+    <define name="PIVOT_GAIN_I" value="0.2"/> <!-- pivot 'integral' gain (restarts every step: adds to GAIN_THETA), N m/rad -->
+    <define name="TAKEOFF_CUTOFF_Q" value="5"/> <!-- first-order low pass on the pitch rate of the pivot law, Hz -->
+    <define name="L1" value="0.23"/> <!-- tilt axis -> tail, m -->
+    <define name="L2" value="0.16"/> <!-- CG -> tail, m -->
+    <define name="WEIGHT_T" value="8.56"/> <!-- pivot thrust scale, N -->
+    <define name="WEIGHT_S" value="1"/> <!-- pivot tilt weight (63 deg / weight_tilt)^2 -->
+    <define name="WU_ALPHA" value="0.005"/> <!-- first-order factor per update on the scheduled weights -->
+  </section>
+
+  <section name="CONTROL_EFFECTIVENESS" prefix="CTRL_EFF_CALC_">
+    <define name="MASS" value="0.4561"/> <!-- kg -->
+    <define name="I_XX" value="0.0072"/> <!-- kg m^2 -->
+    <define name="I_YY" value="0.0031"/> <!-- kg m^2 -->
+    <define name="I_ZZ" value="0.011"/> <!-- kg m^2 -->
+    <define name="K1" value="5e-08"/> <!-- thrust curve T = K1 x^2 + K2 x + K3, N/PPRZ^2 -->
+    <define name="K2" value="3e-04"/> <!-- N/PPRZ -->
+    <define name="K3" value="0.1486"/> <!-- N -->
+    <define name="Y_DIST" value="0.16"/> <!-- CG -> tilt axis along y_B, m -->
+    <define name="Z_DIST" value="0.075"/> <!-- CG -> tilt axis along -z_B, m -->
+    <define name="MAPPING" value="0.000114537232162128"/> <!-- servo rad per PPRZ -->
+    <define name="PITCH_EFF_AT_60" value="2.50034777809925"/> <!-- elevon pitch effectiveness x 1000 per PPRZ in forward attitude -->
+    <define name="YAW_EFF_AT_60" value="2.99973011032613"/> <!-- elevon yaw effectiveness x 1000 per PPRZ in forward at6349099, 0.7411809548974788, 0.8694738077799485, 1, 1, 1, 11 ,, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1}"/> <!-- elevon weights -->
+  </section>
+</airframe>
