@@ -692,7 +692,11 @@ MergeResult MergeAirframe(const std::string& xml, const std::string& origin, con
   auto unchanged = [&](const FirmwareDefine& def) {
     for (const auto& m : meant) {
       if (m.name != def.name || m.configure != def.configure) continue;
-      return m.values == def.values && m.text == def.text && m.unit == def.unit;
+      // Close, not ==: the meaning and cfg reach a value by different roundings
+      // (e.g. ACT_RATE_LIMIT through the servo rate at another PERIODIC_FREQUENCY).
+      bool same = m.values.size() == def.values.size() && m.text == def.text && m.unit == def.unit;
+      for (size_t i = 0; same && i < m.values.size(); ++i) same = Close(m.values[i], def.values[i]);
+      return same;
     }
     return false;
   };

@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -413,6 +415,27 @@ TEST(PaparazziFuzzRegressions, OneRootElementOnly) {
   EXPECT_EQ(Merge(doc, SimConfig{}).rfind(want, 0), 0u) << Merge(doc, SimConfig{});
   // Comments, processing instructions and white space around the root stay allowed.
   EXPECT_EQ(Import("<!-- before -->\n" + xml + "\n<!-- after -->\n<?pi x?>\n  \n"), "");
+}
+
+// Found by the fuzzer (seed valid_merge_rounding_rate_limit.xml): a file at
+// PERIODIC_FREQUENCY 250 with a motor entry of ACT_RATE_LIMIT below 9600 (ignored
+// on import). Merging the defaults: the file's servo rate limit means the same
+// as theirs, so its text (with the 6900) stayed, and the rate became 500; merging
+// again, the same limit reached through the servo rate at 500 Hz differed from
+// the defaults' in the last digit (the merge compared with ==), so the define was
+// rewritten. The merge now takes values within 1e-12 as the same, as it does for
+// the text.
+TEST(PaparazziFuzzRegressions, MergeOfAValueReachedByAnotherRoundingIsStable) {
+  std::ifstream f(kCorpusDir + "/valid_merge_rounding_rate_limit.xml");
+  std::stringstream ss;
+  ss << f.rdbuf();
+  ASSERT_FALSE(ss.str().empty());
+  std::string once, twice;
+  ASSERT_EQ(Merge(ss.str(), SimConfig{}, &once), "");
+  ASSERT_EQ(Merge(once, SimConfig{}, &twice), "");
+  EXPECT_EQ(once, twice);
+  EXPECT_NE(once.find("9600, 6900,"), std::string::npos);  // the ignored motor entry kept as written
+  EXPECT_NE(once.find("<configure name=\"PERIODIC_FREQUENCY\" value=\"500\""), std::string::npos);
 }
 
 }  // namespace
