@@ -163,8 +163,14 @@ void MergeAndCheck(const std::string& xml, const SimConfig& cfg, const char* wha
   for (const auto& d : pz::FirmwareDefines(cfg)) {
     const auto [b, e] = elements.equal_range(d.name);
     std::vector<std::string> kept;  // original value texts when the file means the same
+    // "Means the same": within 1e-12 (values reached by different roundings), as the merge decides.
+    auto same_values = [](const std::vector<double>& a, const std::vector<double>& b) {
+      bool same = a.size() == b.size();
+      for (size_t i = 0; same && i < a.size(); ++i) same = Near(a[i], b[i], 1e-12);
+      return same;
+    };
     if (const auto m = meant.find(d.name); m != meant.end() && m->second.configure == d.configure &&
-                                           m->second.values == d.values && m->second.text == d.text &&
+                                           same_values(m->second.values, d.values) && m->second.text == d.text &&
                                            m->second.unit == d.unit) {
       const auto [ob, oe] = original.equal_range(d.name);
       for (auto it = ob; it != oe; ++it)
