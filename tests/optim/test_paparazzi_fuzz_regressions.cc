@@ -56,6 +56,16 @@ std::string Edited(const std::string& from, const std::string& to) {
   return p == std::string::npos ? s : s.replace(p, from.size(), to);
 }
 
+// `xml` without the lines of the defines `names` (each must be there).
+std::string WithoutDefines(std::string xml, const std::vector<std::string>& names) {
+  for (const auto& name : names) {
+    const size_t line = xml.find("<define name=\"" + name + "\"");
+    EXPECT_NE(line, std::string::npos) << name;
+    if (line != std::string::npos) xml.erase(line, xml.find('\n', line) + 1 - line);
+  }
+  return xml;
+}
+
 TEST(PaparazziFuzzRegressions, SeedCorpusKeepsTheContract) {
   // The merge of the defaults into every seed: a document, or an error naming the file.
   auto merge = [](const std::string& text) {
@@ -287,12 +297,7 @@ TEST(PaparazziFuzzRegressions, ImportedValuesMustExport) {
     const size_t at = xml.find(mapping) + mapping.size();
     xml.replace(at, xml.find('"', at) - at, "4.9e-324");
     for (const char* name : {"PITCH_EFF_AT_60", "YAW_EFF_AT_60", "G1_PITCH", "G1_YAW"}) drop.push_back(name);
-    for (const auto& name : drop) {
-      const size_t line = xml.find("<define name=\"" + name + "\"");
-      EXPECT_NE(line, std::string::npos) << name;
-      if (line != std::string::npos) xml.erase(line, xml.find('\n', line) + 1 - line);
-    }
-    return xml;
+    return WithoutDefines(xml, drop);
   };
   const std::string xml = tiny_mapping({"ACT_RATE_LIMIT"});
   const std::string msg = Import(xml);
@@ -340,12 +345,7 @@ TEST(PaparazziFuzzRegressions, ExportRejectsAComputedValueThatIsNotFinite) {
 // three gains and changed GAIN_I. GAIN_I alone is now an import error, and the
 // merge writes every value into such a file, the same both times.
 TEST(PaparazziFuzzRegressions, PivotIntegralGainAloneIsAnErrorAndMergesOnce) {
-  std::string xml = ExportAirframeXml(SimConfig{});
-  for (const char* name : {"PIVOT_GAIN_THETA", "PIVOT_GAIN_Q"}) {
-    const size_t line = xml.find("<define name=\"" + std::string(name) + "\"");
-    ASSERT_NE(line, std::string::npos) << name;
-    xml.erase(line, xml.find('\n', line) + 1 - line);
-  }
+  std::string xml = WithoutDefines(ExportAirframeXml(SimConfig{}), {"PIVOT_GAIN_THETA", "PIVOT_GAIN_Q"});
   const std::string gi = "<define name=\"PIVOT_GAIN_I\" value=\"0\"";
   ASSERT_NE(xml.find(gi), std::string::npos);
   xml.replace(xml.find(gi), gi.size(), "<define name=\"PIVOT_GAIN_I\" value=\"0.2\"");
@@ -369,12 +369,8 @@ TEST(PaparazziFuzzRegressions, PivotIntegralGainAloneIsAnErrorAndMergesOnce) {
 // the importer refuses (the firmware-form bound [0, 10]). The import now names
 // the defines the gains come from; the export of such a TOML config names the keys.
 TEST(PaparazziFuzzRegressions, PivotTorqueGainsThatExportOutOfBoundsAreAnError) {
-  std::string xml = Edited("name=\"I_YY\" value=\"0.0031\"", "name=\"I_YY\" value=\"1.0031\"");
-  for (const char* name : {"PIVOT_GAIN_THETA", "PIVOT_GAIN_Q", "PIVOT_GAIN_I"}) {
-    const size_t line = xml.find("<define name=\"" + std::string(name) + "\"");
-    ASSERT_NE(line, std::string::npos) << name;
-    xml.erase(line, xml.find('\n', line) + 1 - line);
-  }
+  const std::string xml = WithoutDefines(Edited("name=\"I_YY\" value=\"0.0031\"", "name=\"I_YY\" value=\"1.0031\""),
+                                         {"PIVOT_GAIN_THETA", "PIVOT_GAIN_Q", "PIVOT_GAIN_I"});
   const std::string msg = Import(xml);
   ExpectEveryLineNames(msg, "f.xml");
   EXPECT_NE(msg.find("f.xml: the imported values do not export: STABILIZATION_INDI_PIVOT_GAIN_THETA = 30.4432848: "
