@@ -236,8 +236,9 @@ class Pivot(Experiment):
         "Eight pivot take-offs (full run: 24), one per wind seed, in the paper_outdoor wind (mean 6.7 m/s "
         "from the west at 10 m, less near the ground (log-law boundary layer), Dryden sigma_u 1.2 m/s, "
         "discrete gusts). Two headings: pivot_takeoff (the wind along the span) and pivot_gusts (leading "
-        "edge into the wind). Success: the true pitch reaches +-5.4 deg of upright with |q| < 5.73 deg/s "
-        "and the hover after the hand-over completes. The fan test (the paper's E-tailsitter next to a "
+        "edge into the wind). Success, as the paper judged its logged take-offs: the aircraft's estimated "
+        "pitch reaches +-5.4 deg of upright with |q| < 5.73 deg/s (its hand-over to INDI) and the hover after "
+        "it completes; the report also counts the take-offs whose true state met both bounds. The fan test (the paper's E-tailsitter next to a "
         "fan) uses the fan preset: the same mean, turbulence and gusts at every height (a fan's jet at "
         "ground level; the fan's speed is not given). In it the TRE takes off facing the jet (pivot_gusts) "
         "and the E-tailsitter, on the same seeds, stands upright on its tail (no landing gear: the tail "
@@ -279,12 +280,19 @@ class Pivot(Experiment):
             wind_ref = np.sqrt((log["wind_N"] + lost * mean_ref[0]) ** 2 + (log["wind_E"] + lost * mean_ref[1]) ** 2
                                + log["wind_D"] ** 2)
             after = log["phase"] >= 2
-            per.append({"seed": s, "success": bool(r["summary"]["success"] and t_up is not None),
-                        "failure": r["summary"]["failure"] or ("" if t_up is not None else
-                                                               "handed over on the estimated state, but no 100 Hz "
-                                                               "sample of the true state met both bounds"),
+            # The hand-over sample: the true pitch there (the controller judged its estimate).
+            hand = np.flatnonzero(log["phase"] >= 3)
+            pitch_at_hand = float(np.degrees(log["pitch"][hand[0]])) if (hand.size and piv.size) else None
+            # Success as the paper judged its take-offs: on the aircraft's own (estimated) pitch and rate,
+            # i.e. the flight handed over to INDI and then flew its hover.
+            per.append({"seed": s, "success": bool(r["summary"]["success"]),
+                        "failure": r["summary"]["failure"],
+                        "true_state_met_bounds": t_up is not None,
+                        "true_pitch_at_handover_deg": pitch_at_hand,
                         "pivot_start_s": start,
                         "time_to_upright_s": (t_up - start) if (t_up is not None and start is not None) else None,
+                        "handover_time_s": r["summary"]["pivot"]["handover_time_s"]
+                        if r["summary"]["pivot"]["handover_time_s"] >= 0 else None,
                         "pitched_up": bool(after.any() and np.degrees(log["pitch"][after]).max() > -20.0),
                         "final_pitch_deg": float(np.degrees(log["pitch"][-1])),
                         "overshoot_deg": r["summary"]["pivot"]["overshoot_deg"],
@@ -309,11 +317,13 @@ class Pivot(Experiment):
         e_head, e_side = self._e(rs["e_takeoff", "fan"]), self._e(rs["e_takeoff_crosswind", "fan"])
         n = len(seeds)
         ok_side, ok_head = sum(p["success"] for p in side), sum(p["success"] for p in head)
+        true_side = sum(p["true_state_met_bounds"] for p in side)
+        true_head = sum(p["true_state_met_bounds"] for p in head)
         up_fan = sum(p["pitched_up"] for p in fan)
         tip_head, tip_side = sum(p["tipped_over"] for p in e_head), sum(p["tipped_over"] for p in e_side)
         fail_side = sum(not p["success"] for p in e_side)
         peak = float(np.median([p["peak_wind_mps"] for p in side]))
-        med_up = [p["time_to_upright_s"] for p in side if p["time_to_upright_s"] is not None]
+        med_up = [p["handover_time_s"] for p in side if p["handover_time_s"] is not None]
         stuck = [p["final_pitch_deg"] for p in head if not p["success"]]
         lean = float(np.median(stuck)) if stuck else float("nan")
         at_vehicle = _mean([p["mean_wind_at_vehicle_in_pivot_mps"] for p in head])
@@ -323,14 +333,16 @@ class Pivot(Experiment):
             return ", ".join(f"seed {p['seed']} ({p['failure']})" for p in per if not p["success"])
         rows = [
             claim_row(self.name, "TRE pivot take-offs upright within +-5.4 deg, below 5.73 deg/s (wind along the span)",
-                      "8/8", f"{ok_side}/{n}", ok_side == n, f"failed: {failed(side)}.", ok_side / n),
+                      "8/8", f"{ok_side}/{n} (true state within both bounds: {true_side}/{n})", ok_side == n,
+                      f"failed: {failed(side)}.", ok_side / n),
             claim_row(self.name, "TRE pivot take-offs upright within tolerance (leading edge into the wind)",
-                      "8/8 (heading not stated)", f"{ok_head}/{n}", ok_head == n,
+                      "8/8 (heading not stated)", f"{ok_head}/{n} (true state within both bounds: {true_head}/{n})",
+                      ok_head == n,
                       f"failed: {failed(head)}; the wind at the vehicle during the pivot is {at_vehicle:.1f} m/s "
                       f"on average (mean wind at 10 m 6.7 m/s, reduced by the boundary layer; turbulence "
                       f"sigma_u 1.2 m/s kept), the failed ones' median final pitch {lean:+.0f} deg. The pivot "
-                      "controller (the "
-                      "paper's PD on pitch) has no wind feed-forward or integral term: where the wind's moment on "
+                      "law (the paper's PD on pitch, with the reference airframe's torque gains) has no wind "
+                      "feed-forward or integral term: where the wind's moment on "
                       "the upright wing is not small against its stiffness it settles leaning outside the "
                       "+-5.4 deg hand-over (the fan jet, which has no boundary layer: "
                       f"{ok_fan}/{n} hand over). The paper does not say how its eight take-offs faced the wind.",
@@ -338,7 +350,7 @@ class Pivot(Experiment):
             number_row(self.name, "peak wind during a take-off (median over take-offs)", PAPER["peak_gust"], peak,
                        "m/s", "each take-off lasts a few seconds, the paper's 10.28 m/s is the peak of a whole "
                        "test session, which the preset reaches over minutes (wind.h).", fmt="{:.2f}"),
-            Row(self.name, "TRE time from pivot start to upright (median, wind along the span)", "- (Fig. 9 only)",
+            Row(self.name, "TRE time from pivot start to hand-over (median, wind along the span)", "- (Fig. 9 only)",
                 f"{np.median(med_up) if med_up else float('nan'):.2f} s", INFO),
             claim_row(self.name, "fan test: facing the jet, E tips over while TRE pitches up off the ground "
                                  "(hand-over not required)",

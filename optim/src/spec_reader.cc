@@ -191,6 +191,21 @@ void ReadBase(Reader& r, const toml::table& section, const std::string& prefix, 
   }
 }
 
+namespace {
+// Why a real-valued path has no effect on flights with `base` ("" when it has): the pivot law uses
+// either the paper form's k1, k2 or the firmware form's torque gains, never both.
+std::string InactiveReason(const SimConfig& base, const std::string& path) {
+  const std::string& gains = base.controller.pivot.gains;
+  const bool paper_key = path == "controller.pivot.k1" || path == "controller.pivot.k2";
+  const bool firmware_key = path == "controller.pivot.gain_theta" || path == "controller.pivot.gain_q" ||
+                            path == "controller.pivot.gain_i";
+  if ((paper_key && gains != "paper") || (firmware_key && gains != "firmware"))
+    return "has no effect with controller.pivot.gains = \"" + gains + "\" (the base's; set gains = \"" +
+           (paper_key ? "paper" : "firmware") + "\" in the sweep's base file to tune it)";
+  return "";
+}
+}  // namespace
+
 ParameterSpace ReadParams(Reader& r, const toml::table& doc, const SimConfig& base) {
   std::map<std::string, double> fields;
   {
@@ -219,6 +234,13 @@ ParameterSpace ReadParams(Reader& r, const toml::table& doc, const SimConfig& ba
       r.Error(t->get("path"), P + "path", " = \"" + p.path + "\": not a real-valued config path "
               "(see `tiltsitter airframe`; e.g. controller.pivot.k1, aero.flap_efficiency)");
       ok = false;
+    }
+    if (ok) {
+      const std::string why = InactiveReason(base, p.path);
+      if (!why.empty()) {
+        r.Error(t->get("path"), P + "path", " = \"" + p.path + "\": " + why);
+        ok = false;
+      }
     }
     if (ok && !paths.insert(p.path).second) {
       r.Error(t->get("path"), P + "path", " = \"" + p.path + "\": given by two parameters");

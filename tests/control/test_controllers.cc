@@ -15,11 +15,21 @@
 namespace tiltsitter {
 namespace {
 
+// The paper's pivot law as written (the defaults fly the reference airframe's firmware form, with its
+// 5 Hz rate filter and theta_d ramp): k1, k2, the unfiltered gyro and a step to the target.
+ControllerParams PaperPivot() {
+  ControllerParams p;
+  p.pivot.gains = "paper";
+  p.pivot.rate_cutoff = 0.0;
+  p.pivot.ramp_rate = 0.0;
+  return p;
+}
+
 // The paper's pivot model I' q_dot = l1 T sin(delta) - m g l2 sin(-theta), integrated with
 // RK4 using exactly the controller's own parameters (the ideal case): once z = k1 x1 + q has
 // converged, the pitch error decays as x1 exp(-k1 t).
 TEST(Pivot, IdealModelPitchErrorDecaysAtK1) {
-  ControllerParams p;
+  ControllerParams p = PaperPivot();
   PivotController pc(p);
   const double I = pc.pivot_inertia(), m = p.model.mass, l1 = p.pivot.l1, l2 = p.pivot.l2;
   for (double theta0 : {-90.0 * kDegToRad, -40.0 * kDegToRad}) {
@@ -60,7 +70,7 @@ TEST(Pivot, IdealModelPitchErrorDecaysAtK1) {
 TEST(Pivot, EquilibriumCommandHoldsAnyPitch) {
   // At rest on the equilibrium (x1 = 0, q = 0) the command is (T_eq, -theta) and its moment
   // balances gravity exactly.
-  ControllerParams p;
+  ControllerParams p = PaperPivot();
   PivotController pc(p);
   for (double th : {-60.0, -30.0, -5.0}) {
     const double theta = th * kDegToRad;
@@ -88,7 +98,7 @@ ControllerParams FirmwareEquivalent(ControllerParams p) {
 constexpr double kLawRoundingTol = 1e-13;
 
 TEST(Pivot, FirmwareFormIsThePaperLawWithTorqueGains) {
-  ControllerParams p;
+  ControllerParams p = PaperPivot();
   p.pivot.k1 = 2.5;
   p.pivot.k2 = 7.0;
   PivotController paper(p), fw(FirmwareEquivalent(p));
@@ -126,8 +136,8 @@ TEST(Pivot, FirmwareFormIsThePaperLawWithTorqueGains) {
 }
 
 TEST(Pivot, RateFilterIsTheBilinearFirstOrderLowPass) {
-  ControllerParams p;
-  // Unfiltered (the default): the law sees the gyro as it is.
+  ControllerParams p = PaperPivot();
+  // Unfiltered (the paper's law as written): the law sees the gyro as it is.
   PivotController raw(p);
   EXPECT_EQ(raw.Update(-1.0, 0.123456789, 0.0, 0.0).q_used, 0.123456789);
   // 5 Hz at 500 Hz: tau = 1 / (2 pi 5), c = 2 tau / Ts; a unit step from rest gives
@@ -184,7 +194,7 @@ TEST(Pivot, FirmwareFormFliesThePaperTrajectoryOnTheIdealModel) {
   // forms stay within a few ulp of pitch (measured 3e-17..2e-16 rad over 4 s), bound 1e-12 rad.
   // With the rate filter too (both forms share it).
   for (double cutoff : {0.0, 5.0}) {
-    ControllerParams p;
+    ControllerParams p = PaperPivot();
     p.pivot.rate_cutoff = cutoff;
     const auto a = IdealPivot(p, -80 * kDegToRad), b = IdealPivot(FirmwareEquivalent(p), -80 * kDegToRad);
     double worst = 0;
@@ -193,7 +203,7 @@ TEST(Pivot, FirmwareFormFliesThePaperTrajectoryOnTheIdealModel) {
     EXPECT_LT(std::abs(a.back()), 1e-3) << "cutoff " << cutoff;
   }
   // Not vacuous: the 5 Hz filter visibly changes the trajectory.
-  ControllerParams p, pf;
+  ControllerParams p = PaperPivot(), pf = PaperPivot();
   pf.pivot.rate_cutoff = 5.0;
   const auto a = IdealPivot(p, -80 * kDegToRad), b = IdealPivot(pf, -80 * kDegToRad);
   double diff = 0;
@@ -384,7 +394,7 @@ TEST(FlightLoop, FirmwareFormFliesThePaperPivotTakeoffUpToThePlantsRoundingSensi
   // both the firmware form and the 1-ulp change, and ~1 deg for a 5 % error of one gain: the bound
   // sits between them, so the test fails for a law that differs by more than rounding.
   constexpr double kPlantRoundingTol = 0.5 * kDegToRad;
-  const ControllerParams paper;
+  const ControllerParams paper = PaperPivot();
   ControllerParams ulp = paper;
   ulp.pivot.k2 = std::nextafter(paper.pivot.k2, 2 * paper.pivot.k2);
   ControllerParams wrong = FirmwareEquivalent(paper);

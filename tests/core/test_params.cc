@@ -137,7 +137,7 @@ TEST(Params, PivotGainFormsAreValidated) {
   // Cross-field rules: stiffness in the firmware form (zero gains are fine while unused), Nyquist.
   e = LoadError("[controller.pivot]\ngains = \"firmware\"\ngain_theta = 0\ngain_i = 0\n");
   EXPECT_NE(e.find("gain_theta + gain_i = 0 + 0: must be > 0"), std::string::npos) << e;
-  EXPECT_EQ(LoadError("[controller.pivot]\ngain_theta = 0\ngain_i = 0\n"), "");
+  EXPECT_EQ(LoadError("[controller.pivot]\ngains = \"paper\"\ngain_theta = 0\ngain_i = 0\n"), "");
   e = LoadError("[controller.pivot]\nrate_cutoff = 250\n");
   EXPECT_NE(e.find("rate_cutoff = 250 Hz, rate = 500 Hz: must be rate_cutoff < rate / 2"), std::string::npos) << e;
 }

@@ -78,6 +78,8 @@ SimConfig TunedConfig() {
   p.model.max_tilt = p.model.max_elevon = 60 * kDegToRad;
   p.elevon_eff.pitch_hover = 14.2;
   p.elevon_eff.yaw_fwd = 27.5;
+  p.pivot.gains = "paper";  // the paper form (the default is the firmware form)
+  p.pivot.rate_cutoff = 0.0;
   p.pivot.k1 = 2.0;
   p.pivot.k2 = 5.0;
   p.pivot.weight_tilt = 50 * kDegToRad;
@@ -181,13 +183,16 @@ void ExpectPivotRoundTrip(const SimConfig& p, const std::string& form) {
     EXPECT_EQ(a.gain_q, b.gain_q);
     EXPECT_EQ(a.gain_i, b.gain_i);
   }
-  EXPECT_EQ(a.rate_cutoff, b.rate_cutoff);
+  // An unfiltered pivot (rate_cutoff = 0) writes no TAKEOFF_CUTOFF_Q (the firmware always filters), so the
+  // import keeps the base's value; a filtered one comes back exactly.
+  EXPECT_EQ(b.rate_cutoff, a.rate_cutoff > 0 ? a.rate_cutoff : SimConfig{}.controller.pivot.rate_cutoff);
   // And the export of the imported parameters writes the same pivot defines.
   auto da = DefineMap(p), db = DefineMap(back.config);
   for (const char* n : {"STABILIZATION_INDI_PIVOT_GAIN_THETA", "STABILIZATION_INDI_PIVOT_GAIN_Q",
                         "STABILIZATION_INDI_PIVOT_GAIN_I"})
     EXPECT_TRUE(Near(da.at(n)[0], db.at(n)[0])) << n;
-  EXPECT_EQ(da.count("STABILIZATION_INDI_TAKEOFF_CUTOFF_Q"), db.count("STABILIZATION_INDI_TAKEOFF_CUTOFF_Q"));
+  EXPECT_EQ(da.count("STABILIZATION_INDI_TAKEOFF_CUTOFF_Q"), a.rate_cutoff > 0 ? 1u : 0u);
+  if (a.rate_cutoff > 0) EXPECT_EQ(da.at("STABILIZATION_INDI_TAKEOFF_CUTOFF_Q"), db.at("STABILIZATION_INDI_TAKEOFF_CUTOFF_Q"));
 }
 
 TEST(Paparazzi, PivotGainsRoundTripInBothForms) {
@@ -505,7 +510,10 @@ void ExpectImportError(const std::string& xml, const std::vector<std::string>& n
 }
 
 TEST(Paparazzi, BadAirframesGiveClearErrors) {
-  const std::string good = ExportAirframeXml(SimConfig{});
+  SimConfig paper_form;  // PIVOT_GAIN_I = 0 and no TAKEOFF_CUTOFF_Q: the edits below add or change them
+  paper_form.controller.pivot.gains = "paper";
+  paper_form.controller.pivot.rate_cutoff = 0.0;
+  const std::string good = ExportAirframeXml(paper_form);
   auto replace = [&](const std::string& from, const std::string& to) {
     std::string s = good;
     const size_t p = s.find(from);

@@ -19,11 +19,22 @@ namespace {
 
 const std::string kCorpusDir = std::string(TILTSITTER_SOURCE_DIR) + "/tests/fuzz/corpus/airframe_xml";
 
+// The base of the imports and merges below: the defaults with the paper-form pivot law (k1, k2, no rate
+// filter), the defaults when these findings were made: a file without pivot gains then keeps k1, k2, whose
+// export computes torque gains from the file's inertia. The seed-corpus test also runs every seed on the
+// defaults themselves (the firmware form), which the fuzzing harness uses.
+SimConfig Base() {
+  SimConfig c;
+  c.controller.pivot.gains = "paper";
+  c.controller.pivot.rate_cutoff = 0.0;
+  return c;
+}
+
 // Imports `xml`; returns "" on success, else the ConfigError message. Any other
 // exception fails the test (and escapes, naming itself).
 std::string Import(const std::string& xml, const std::string& origin = "f.xml") {
   try {
-    ImportAirframe(xml, origin, SimConfig{});
+    ImportAirframe(xml, origin, Base());
   } catch (const ConfigError& e) {
     return e.what();
   }
@@ -50,7 +61,7 @@ int LineOf(const std::string& text, const std::string& needle) {
 
 // The exporter's file with the first `from` replaced by `to`.
 std::string Edited(const std::string& from, const std::string& to) {
-  std::string s = ExportAirframeXml(SimConfig{});
+  std::string s = ExportAirframeXml(Base());
   const size_t p = s.find(from);
   EXPECT_NE(p, std::string::npos) << from;
   return p == std::string::npos ? s : s.replace(p, from.size(), to);
@@ -68,9 +79,17 @@ std::string WithoutDefines(std::string xml, const std::vector<std::string>& name
 
 TEST(PaparazziFuzzRegressions, SeedCorpusKeepsTheContract) {
   // The merge of the defaults into every seed: a document, or an error naming the file.
+  // And on the defaults (the firmware-form pivot): an import and a merge give a result or an error naming the file.
   auto merge = [](const std::string& text) {
-    const std::string msg = Merge(text, SimConfig{});
-    if (!msg.empty()) ExpectEveryLineNames(msg, "f.xml");
+    for (const SimConfig& base : {Base(), SimConfig{}}) {
+      const std::string msg = Merge(text, base);
+      if (!msg.empty()) ExpectEveryLineNames(msg, "f.xml");
+    }
+    try {
+      ImportAirframe(text, "g.xml", SimConfig{});
+    } catch (const ConfigError& e) {
+      ExpectEveryLineNames(e.what(), "g.xml");
+    }
   };
   tiltsitter::testing::ExpectSeedCorpusContract(kCorpusDir, Import, 10, 20, merge);
 }
@@ -187,7 +206,7 @@ TEST(PaparazziFuzzRegressions, AttributeGivenTwiceIsMalformed) {
   const std::string xml =
       Edited("<define name=\"WEIGHT_T\" value=\"8.56\"/>", "<define name=\"WEIGHT_T\" value=\"8.60\" value=\"1\"/>");
   const std::string line = "f.xml:" + std::to_string(LineOf(xml, "name=\"WEIGHT_T\"")) + ": ";
-  for (const std::string& msg : {Import(xml), Merge(xml, SimConfig{})}) {
+  for (const std::string& msg : {Import(xml), Merge(xml, Base())}) {
     EXPECT_NE(msg.find(line + "malformed XML: attribute value given twice in <define>"), std::string::npos) << msg;
     ExpectEveryLineNames(msg, "f.xml");
   }
@@ -201,11 +220,11 @@ TEST(PaparazziFuzzRegressions, MergeIntoASectionWithAnotherPrefixKeepsTheNames) 
   const std::string xml = Edited("prefix=\"CTRL_EFF_CALC_\"", "prefix=\"EFF_\"");
   ASSERT_NE(Import(xml).find("define CTRL_EFF_CALC_MAPPING missing"), std::string::npos);
   std::string merged;
-  ASSERT_EQ(Merge(xml, SimConfig{}, &merged), "");
+  ASSERT_EQ(Merge(xml, Base(), &merged), "");
   EXPECT_EQ(merged.find("EFF_CALC_MASS\""), std::string::npos) << merged;
-  const ImportResult r = ImportAirframe(merged, "merged.xml", SimConfig{});
-  EXPECT_EQ(r.config.controller.model.mass, SimConfig{}.controller.model.mass);
-  EXPECT_EQ(r.config.airframe.rotor.k3, SimConfig{}.airframe.rotor.k3);
+  const ImportResult r = ImportAirframe(merged, "merged.xml", Base());
+  EXPECT_EQ(r.config.controller.model.mass, Base().controller.model.mass);
+  EXPECT_EQ(r.config.airframe.rotor.k3, Base().airframe.rotor.k3);
   // The section of the other prefix is kept as it was.
   EXPECT_NE(merged.find("<section name=\"CONTROL_EFFECTIVENESS\" prefix=\"EFF_\">\n    <define name=\"MASS\""),
             std::string::npos);
@@ -233,7 +252,7 @@ TEST(PaparazziFuzzRegressions, MergeScansCommentsThatBeginWithAnAngleBracket) {
   EXPECT_NE(merged.find("<module name=\"m\"> -->\n    <define name=\"FWD_SIDESLIP_GAIN\" value=\"0.5\"/>\n  </section>"),
             std::string::npos)
       << merged;
-  EXPECT_EQ(ImportAirframe(merged, "merged.xml", SimConfig{}).config.controller.guidance.fwd_sideslip_gain, 0.5);
+  EXPECT_EQ(ImportAirframe(merged, "merged.xml", Base()).config.controller.guidance.fwd_sideslip_gain, 0.5);
 }
 
 // A self-closing <airframe/> root (its end tag was searched for and not found:
@@ -241,12 +260,12 @@ TEST(PaparazziFuzzRegressions, MergeScansCommentsThatBeginWithAnAngleBracket) {
 // was inserted after the missing name: std::out_of_range escaped).
 TEST(PaparazziFuzzRegressions, MergeOpensASelfClosingRootAndHandlesNamelessDefines) {
   std::string merged;
-  ASSERT_EQ(Merge("<airframe name=\"x\"/>", SimConfig{}, &merged), "");
+  ASSERT_EQ(Merge("<airframe name=\"x\"/>", Base(), &merged), "");
   EXPECT_EQ(merged.rfind("<airframe name=\"x\">\n\n  <section name=\"STABILIZATION_ATTITUDE_INDI\"", 0), 0u) << merged;
   EXPECT_EQ(Import(merged), "");
   const std::string nameless =
       "<airframe>\n  <section name=\"S\" prefix=\"CTRL_EFF_CALC_MASS\">\n    <define/>\n  </section>\n</airframe>\n";
-  ASSERT_EQ(Merge(nameless, SimConfig{}, &merged), "");
+  ASSERT_EQ(Merge(nameless, Base(), &merged), "");
   EXPECT_NE(merged.find("<define value=\"0.4561\"/>"), std::string::npos) << merged;
 }
 
@@ -293,7 +312,7 @@ TEST(PaparazziFuzzRegressions, ImportedValuesMustExport) {
   // The default export with that mapping, without `drop` and the defines whose
   // import divides by the mapping (those fail the parameter rules first).
   auto tiny_mapping = [&](std::vector<std::string> drop) {
-    std::string xml = ExportAirframeXml(SimConfig{});
+    std::string xml = ExportAirframeXml(Base());
     const size_t at = xml.find(mapping) + mapping.size();
     xml.replace(at, xml.find('"', at) - at, "4.9e-324");
     for (const char* name : {"PITCH_EFF_AT_60", "YAW_EFF_AT_60", "G1_PITCH", "G1_YAW"}) drop.push_back(name);
@@ -316,7 +335,7 @@ TEST(PaparazziFuzzRegressions, ImportedValuesMustExport) {
   // from the file through the mapping, and the export divides it back out.
   const std::string with_limit = tiny_mapping({});
   ASSERT_EQ(Import(with_limit), "");
-  const ImportResult r = ImportAirframe(with_limit, "f.xml", SimConfig{});
+  const ImportResult r = ImportAirframe(with_limit, "f.xml", Base());
   EXPECT_EQ(Import(ExportAirframeXml(r.config)), "");
 }
 
@@ -345,7 +364,7 @@ TEST(PaparazziFuzzRegressions, ExportRejectsAComputedValueThatIsNotFinite) {
 // three gains and changed GAIN_I. GAIN_I alone is now an import error, and the
 // merge writes every value into such a file, the same both times.
 TEST(PaparazziFuzzRegressions, PivotIntegralGainAloneIsAnErrorAndMergesOnce) {
-  std::string xml = WithoutDefines(ExportAirframeXml(SimConfig{}), {"PIVOT_GAIN_THETA", "PIVOT_GAIN_Q"});
+  std::string xml = WithoutDefines(ExportAirframeXml(Base()), {"PIVOT_GAIN_THETA", "PIVOT_GAIN_Q"});
   const std::string gi = "<define name=\"PIVOT_GAIN_I\" value=\"0\"";
   ASSERT_NE(xml.find(gi), std::string::npos);
   xml.replace(xml.find(gi), gi.size(), "<define name=\"PIVOT_GAIN_I\" value=\"0.2\"");
@@ -356,8 +375,8 @@ TEST(PaparazziFuzzRegressions, PivotIntegralGainAloneIsAnErrorAndMergesOnce) {
             0u)
       << msg;
   std::string once, twice;
-  ASSERT_EQ(Merge(xml, SimConfig{}, &once), "");
-  ASSERT_EQ(Merge(once, SimConfig{}, &twice), "");
+  ASSERT_EQ(Merge(xml, Base(), &once), "");
+  ASSERT_EQ(Merge(once, Base(), &twice), "");
   EXPECT_EQ(once, twice);
   EXPECT_NE(once.find("<define name=\"PIVOT_GAIN_I\" value=\"0\""), std::string::npos);
   EXPECT_EQ(Import(once), "");
@@ -381,7 +400,7 @@ TEST(PaparazziFuzzRegressions, PivotTorqueGainsThatExportOutOfBoundsAreAnError) 
   EXPECT_NE(msg.find("CTRL_EFF_CALC_I_YY at f.xml:" + std::to_string(LineOf(xml, "name=\"I_YY\""))),
             std::string::npos)
       << msg;
-  SimConfig c;
+  SimConfig c = Base();
   c.controller.model.iyy = 1.0031;
   ASSERT_NO_THROW(Validate(c, "x.toml"));
   try {
@@ -403,12 +422,12 @@ TEST(PaparazziFuzzRegressions, PivotTorqueGainsThatExportOutOfBoundsAreAnError) 
 // harness's check used the first: a value went missing. XML allows one root
 // element: a second one is now malformed XML, at its line.
 TEST(PaparazziFuzzRegressions, OneRootElementOnly) {
-  const std::string xml = ExportAirframeXml(SimConfig{});
+  const std::string xml = ExportAirframeXml(Base());
   const std::string doc = xml + "<airframe name=\"other\">\n  <firmware name=\"rotorcraft\"/>\n</airframe>\n";
   const int second = 1 + static_cast<int>(std::count(xml.begin(), xml.end(), '\n'));
   const std::string want = "f.xml:" + std::to_string(second) + ": malformed XML: a second root element <airframe>";
   EXPECT_EQ(Import(doc).rfind(want, 0), 0u) << Import(doc);
-  EXPECT_EQ(Merge(doc, SimConfig{}).rfind(want, 0), 0u) << Merge(doc, SimConfig{});
+  EXPECT_EQ(Merge(doc, Base()).rfind(want, 0), 0u) << Merge(doc, Base());
   // Comments, processing instructions and white space around the root stay allowed.
   EXPECT_EQ(Import("<!-- before -->\n" + xml + "\n<!-- after -->\n<?pi x?>\n  \n"), "");
 }
@@ -427,8 +446,8 @@ TEST(PaparazziFuzzRegressions, MergeOfAValueReachedByAnotherRoundingIsStable) {
   ss << f.rdbuf();
   ASSERT_FALSE(ss.str().empty());
   std::string once, twice;
-  ASSERT_EQ(Merge(ss.str(), SimConfig{}, &once), "");
-  ASSERT_EQ(Merge(once, SimConfig{}, &twice), "");
+  ASSERT_EQ(Merge(ss.str(), Base(), &once), "");
+  ASSERT_EQ(Merge(once, Base(), &twice), "");
   EXPECT_EQ(once, twice);
   EXPECT_NE(once.find("9600, 6900,"), std::string::npos);  // the ignored motor entry kept as written
   EXPECT_NE(once.find("<configure name=\"PERIODIC_FREQUENCY\" value=\"500\""), std::string::npos);

@@ -45,20 +45,26 @@ std::string Replace(std::string s, const std::string& from, const std::string& t
 TEST(Sweep, LoadsTheSmallSweep) {
   const SweepSpec s = LoadSweep(SmallSweep(), "small.toml");
   ASSERT_EQ(s.space.size(), 2);
-  EXPECT_EQ(s.space.params()[0].path, "controller.pivot.k1");
+  // In the order of the parameter names (q, theta).
+  EXPECT_EQ(s.space.params()[0].path, "controller.pivot.gain_q");
+  EXPECT_EQ(s.space.params()[1].path, "controller.pivot.gain_theta");
   // Initial point: the base (default) values.
-  EXPECT_EQ(s.space.params()[0].initial, PivotParams{}.k1);
-  EXPECT_EQ(s.space.params()[1].initial, PivotParams{}.k2);
+  EXPECT_EQ(s.space.params()[0].initial, PivotParams{}.gain_q);
+  EXPECT_EQ(s.space.params()[1].initial, PivotParams{}.gain_theta);
   EXPECT_EQ(s.tuning_seeds, (std::vector<std::uint64_t>{1, 2}));
   ASSERT_EQ(s.scenarios.size(), 1u);
   EXPECT_EQ(s.scenarios[0].metrics.size(), 3u);
 }
 
 TEST(Sweep, BadFilesNameKeyValueAndRule) {
-  ExpectSweepError(Replace(SmallSweep(), "controller.pivot.k1", "controller.pivot.kk1"),
-                   {"bad.toml:", "params.k1.path", "controller.pivot.kk1", "not a real-valued config path"});
-  ExpectSweepError(Replace(SmallSweep(), "lower = 4.0", "lower = 40.0"),
-                   {"params.k2.lower", "40", "must be < upper"});
+  ExpectSweepError(Replace(SmallSweep(), "controller.pivot.gain_theta", "controller.pivot.gain_thetaa"),
+                   {"bad.toml:", "params.theta.path", "controller.pivot.gain_thetaa", "not a real-valued config path"});
+  // A gain of the other form of the pivot law than the base's has no effect on any flight.
+  ExpectSweepError(Replace(SmallSweep(), "controller.pivot.gain_theta", "controller.pivot.k1"),
+                   {"bad.toml:", "params.theta.path", "controller.pivot.k1",
+                    "has no effect with controller.pivot.gains = \"firmware\"", "set gains = \"paper\""});
+  ExpectSweepError(Replace(SmallSweep(), "lower = 0.05", "lower = 5.0"),
+                   {"params.q.lower", "5", "must be < upper"});
   ExpectSweepError(SmallSweep("LN_FOO"), {"sweep.algorithm", "LN_FOO", "unknown", "LN_BOBYQA"});
   ExpectSweepError(Replace(SmallSweep(), "tuning_seeds = [1, 2]", "tuning_seeds = []"),
                    {"sweep.tuning_seeds", "non-empty"});
@@ -66,28 +72,28 @@ TEST(Sweep, BadFilesNameKeyValueAndRule) {
                    {"sweep.heldout_seeds", "2", "must not be tuning seeds"});
   ExpectSweepError(Replace(SmallSweep(), "overshoot_deg", "overshot"), {"scenarios.pivot_takeoff.metrics.overshot", "unknown metric"});
   ExpectSweepError(Replace(SmallSweep(), "[scenarios.pivot_takeoff]", "[scenarios.pivot]"), {"scenarios.pivot", "unknown scenario"});
-  ExpectSweepError(Replace(SmallSweep(), "scale = \"log\"", "scale = \"log2\""), {"params.k1.scale", "log2"});
-  ExpectSweepError(Replace(SmallSweep(), "lower = 1.0", "lower = -1.0"), {"params.k1.lower", "-1", "> 0 for scale = \"log\""});
+  ExpectSweepError(Replace(SmallSweep(), "scale = \"log\"", "scale = \"log2\""), {"params.theta.scale", "log2"});
+  ExpectSweepError(Replace(SmallSweep(), "lower = 0.3", "lower = -0.3"), {"params.theta.lower", "-0.3", "> 0 for scale = \"log\""});
   ExpectSweepError(Replace(SmallSweep(), "maxeval = 5", "maxeval = 0"), {"sweep.maxeval", "0", "integer in [1"});
   ExpectSweepError(SmallSweep() + "bogus = 1\n", {"bogus", "unknown key"});
   // Constraints need an algorithm that takes them.
   ExpectSweepError(SmallSweep() + "[constraints.sat]\nmetric = \"saturation_any\"\nmax = 0.02\n",
                    {"constraints", "LN_BOBYQA", "takes no constraints"});
   // Base value outside the bounds without an explicit initial point.
-  ExpectSweepError(Replace(SmallSweep(), "lower = 4.0\nupper = 20.0", "lower = 12.0\nupper = 20.0"),
-                   {"params.k2", "base value", "outside the bounds"});
-  // A bound that is not a valid value of the field (k2 must be > 0).
-  ExpectSweepError(Replace(SmallSweep(), "path = \"controller.pivot.k2\"\nlower = 4.0",
-                           "path = \"controller.pivot.k2\"\ninitial = 5.0\nlower = -4.0"),
-                   {"params.k2.lower", "-4", "invalid value of controller.pivot.k2"});
+  ExpectSweepError(Replace(SmallSweep(), "lower = 0.05\nupper = 0.5", "lower = 0.2\nupper = 0.5"),
+                   {"params.q", "base value", "outside the bounds"});
+  // A bound that is not a valid value of the field (gain_q must be in [0, 10]).
+  ExpectSweepError(Replace(SmallSweep(), "path = \"controller.pivot.gain_q\"\nlower = 0.05",
+                           "path = \"controller.pivot.gain_q\"\ninitial = 0.1\nlower = -4.0"),
+                   {"params.q.lower", "-4", "invalid value of controller.pivot.gain_q"});
   // Every problem is reported at once.
   try {
-    LoadSweep(Replace(SmallSweep("LN_FOO"), "lower = 4.0", "lower = 40.0"), "bad.toml");
+    LoadSweep(Replace(SmallSweep("LN_FOO"), "lower = 0.05", "lower = 5.0"), "bad.toml");
     FAIL();
   } catch (const ConfigError& e) {
     const std::string msg = e.what();
     EXPECT_NE(msg.find("LN_FOO"), std::string::npos);
-    EXPECT_NE(msg.find("params.k2.lower"), std::string::npos);
+    EXPECT_NE(msg.find("params.q.lower"), std::string::npos);
   }
 }
 

@@ -11,7 +11,7 @@
 
 namespace tiltsitter::optim::testing {
 
-// A small sweep: two pivot gains, the pivot take-off cut to 4 s, 2 seeds.
+// A small sweep: two pivot torque gains (the default firmware form), the pivot take-off cut to 4 s, 2 seeds.
 inline std::string SmallSweep(const std::string& algorithm = "LN_BOBYQA", int maxeval = 5,
                               const std::string& extra = "") {
   return "[sweep]\n"
@@ -19,8 +19,8 @@ inline std::string SmallSweep(const std::string& algorithm = "LN_BOBYQA", int ma
          "maxeval = " + std::to_string(maxeval) + "\n"
          "tuning_seeds = [1, 2]\n"
          "heldout_seeds = [7]\n" + extra +
-         "[params.k1]\npath = \"controller.pivot.k1\"\nlower = 1.0\nupper = 9.0\nscale = \"log\"\n"
-         "[params.k2]\npath = \"controller.pivot.k2\"\nlower = 4.0\nupper = 20.0\n"
+         "[params.theta]\npath = \"controller.pivot.gain_theta\"\nlower = 0.3\nupper = 3.0\nscale = \"log\"\n"
+         "[params.q]\npath = \"controller.pivot.gain_q\"\nlower = 0.05\nupper = 0.5\n"
          "[scenarios.pivot_takeoff]\n"
          "metrics = { overshoot_deg = 1.0, handover_time = 1.0, pos_error_rms = 1.0 }\n";
 }

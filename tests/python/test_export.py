@@ -38,6 +38,7 @@ TUNED = """
 ref_err_q = 110.0
 ref_rate_r = 9.5
 [controller.pivot]
+gains = "paper"
 k1 = 2.5
 k2 = 4.0
 [controller.schedule.tilt]

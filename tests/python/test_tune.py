@@ -22,16 +22,16 @@ starts = {starts}
 tuning_seeds = [1, 2]
 heldout_seeds = [11, 12]
 
-[params.k1]
-path = "controller.pivot.k1"
-lower = 1.0
-upper = 9.0
+[params.theta]
+path = "controller.pivot.gain_theta"
+lower = 0.3
+upper = 3.0
 scale = "log"
 
-[params.k2]
-path = "controller.pivot.k2"
-lower = 4.0
-upper = 20.0
+[params.q]
+path = "controller.pivot.gain_q"
+lower = 0.05
+upper = 0.5
 
 [scenarios.pivot_takeoff]
 metrics = {{ overshoot_deg = 1.0, handover_time = 1.0 }}
@@ -68,15 +68,15 @@ def test_tune_writes_history_best_and_report(tmp_path):
     assert [int(x["eval"]) for x in rows] == [0, 1, 2, 3]
     assert float(rows[0]["cost"]) == 1.0  # the initial point is the baseline
     for x in rows:
-        assert 1.0 <= float(x["k1"]) <= 9.0 and 4.0 <= float(x["k2"]) <= 20.0
+        assert 0.3 <= float(x["theta"]) <= 3.0 and 0.05 <= float(x["q"]) <= 0.5
         assert float(x["wall_time_s"]) > 0
         assert x["pivot_takeoff.success"] in ("0.0", "0.5", "1.0")
     best = min(rows, key=lambda x: float(x["cost"]))
     # best.toml flies the best parameters: loadable by `fly --params`, values exact.
     cfg = tiltsitter.load_config(out / "best.toml")
     fields = {f["path"]: f["value"] for f in cfg.fields()}
-    assert fields["controller.pivot.k1"] == float(best["k1"])
-    assert fields["controller.pivot.k2"] == float(best["k2"])
+    assert fields["controller.pivot.gain_theta"] == float(best["theta"])
+    assert fields["controller.pivot.gain_q"] == float(best["q"])
     report = (out / "report.md").read_text()
     assert "held-out seeds" in report and "overshoot_deg" in report
     assert (out / "convergence.png").stat().st_size > 0
@@ -143,20 +143,21 @@ def test_flight_job_is_pure_plain_data():
     from tiltsitter.dask_eval import flight_job
     sweep = _core.load_sweep_string(SWEEP.format(alg="LN_BOBYQA", maxeval=3, starts=1), "s.toml")
     sc = sweep.scenarios[0]
-    a = flight_job("", sc, [("controller.pivot.k1", 4.0)], 3)
-    b = flight_job("", sc, [["controller.pivot.k1", 4.0]], 3)
-    c = flight_job("", sc, [("controller.pivot.k1", 6.0)], 3)
+    a = flight_job("", sc, [("controller.pivot.gain_theta", 0.5)], 3)
+    b = flight_job("", sc, [["controller.pivot.gain_theta", 0.5]], 3)
+    c = flight_job("", sc, [("controller.pivot.gain_theta", 0.9)], 3)
     assert a == b and len(a) == len(_core.METRIC_NAMES)
     assert a != c
     assert a[_core.METRIC_NAMES.index("success")] == 1.0
     # Invalid parameters: a failure at t = 0, not an exception (the optimiser gets a penalty).
-    bad = flight_job("", sc, [("controller.pivot.k1", -1.0)], 3)
+    bad = flight_job("", sc, [("controller.pivot.gain_theta", -1.0)], 3)
     assert bad[0] == 0.0 and bad[1] == 0.0
 
 
 @pytest.mark.parametrize("edit, words", [
-    (("controller.pivot.k1", "controller.pivot.nope"), ["params.k1.path", "controller.pivot.nope"]),
-    (("lower = 4.0", "lower = 30.0"), ["params.k2.lower", "30", "must be < upper"]),
+    (("controller.pivot.gain_theta", "controller.pivot.nope"), ["params.theta.path", "controller.pivot.nope"]),
+    (("controller.pivot.gain_theta", "controller.pivot.k1"), ["params.theta.path", "has no effect"]),
+    (("lower = 0.05", "lower = 5.0"), ["params.q.lower", "5", "must be < upper"]),
     (("LN_BOBYQA", "LN_NOPE"), ["sweep.algorithm", "LN_NOPE", "unknown"]),
     (("tuning_seeds = [1, 2]", "tuning_seeds = []"), ["sweep.tuning_seeds", "non-empty"]),
 ])
@@ -192,6 +193,9 @@ def test_resume_rejects_a_changed_sweep(tmp_path):
     sweep = sweep_file(tmp_path, maxeval=2, alg="LN_SBPLX")
     out = tmp_path / "out"
     assert run(sweep, "--out", out).returncode == 0
-    sweep.write_text(sweep.read_text().replace("upper = 20.0", "upper = 25.0"))
+    text = sweep.read_text()
+    changed = text.replace("upper = 0.5", "upper = 0.6")
+    assert changed != text
+    sweep.write_text(changed)
     r = run(sweep, "--out", out, "--resume")
     assert r.returncode == 1 and "sweep changed" in r.stderr

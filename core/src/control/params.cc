@@ -136,7 +136,7 @@ void GuidanceParams::Visit(ParamVisitor& v) {
 void PivotParams::Visit(ParamVisitor& v) {
   v.BeginSection("controller.pivot",
                  "Pivot take-off and landing (the paper's Lyapunov law; gains in the paper's or the firmware's form)");
-  v.Choice(Spec("gains", "-", "paper", "paper: k1, k2 of the Lyapunov law; firmware: gain_theta, gain_q, gain_i"),
+  v.Choice(Spec("gains", "-", "airframe", "paper: k1, k2 of the Lyapunov law; firmware: gain_theta, gain_q, gain_i"),
            gains, {"paper", "firmware"});
   v.Real(Spec("k1", "1/s", "estimate", "paper form: pitch-error decay rate", Range::Positive()), k1);
   v.Real(Spec("k2", "1/s", "estimate", "paper form: auxiliary-state decay rate", Range::Positive()), k2);
@@ -151,7 +151,7 @@ void PivotParams::Visit(ParamVisitor& v) {
          stiff ? std::string()
                : "gain_theta + gain_i = " + Shortest(gain_theta) + " + " + Shortest(gain_i) +
                      ": must be > 0 with gains = \"firmware\" (no pitch stiffness otherwise)");
-  v.Real(Spec("rate_cutoff", "Hz", "paper", "first-order low pass on q in the pivot law (TAKEOFF_CUTOFF_Q); 0: none",
+  v.Real(Spec("rate_cutoff", "Hz", "airframe", "first-order low pass on q in the pivot law (TAKEOFF_CUTOFF_Q); 0: none",
               Range::NonNegative()), rate_cutoff);
   v.Real(Spec("l1", "m", "airframe", "tilt axis -> tail (L1)", Range::Positive()), l1);
   v.Real(Spec("l2", "m", "airframe", "CG -> tail (L2)", Range::Positive()), l2);
@@ -161,7 +161,7 @@ void PivotParams::Visit(ParamVisitor& v) {
                  Range::Closed(-30, 30)), theta_ref_takeoff);
   v.Real(DegSpec("theta_ref_landing_deg", "paper", "landing target pitch", Range::Closed(-120, -45)),
          theta_ref_landing);
-  v.Real(DegSpec("ramp_rate_deg", "estimate", "theta_d ramp rate in deg/s (0: step)", Range::NonNegative()),
+  v.Real(DegSpec("ramp_rate_deg", "airframe", "theta_d ramp rate in deg/s (0: step; the firmware's take-off module: 1.0888 rad/s)", Range::NonNegative()),
          ramp_rate);
   v.Real(DegSpec("handover_pitch_deg", "paper", "|pitch| for the hand-over to INDI", Range::Positive()),
          handover_pitch);

@@ -99,20 +99,20 @@ inline constexpr double kMaxPivotTorqueGain = 10.0;
 struct PivotParams {
   // Which gains the pivot law uses: "paper" (k1, k2 of the Lyapunov law) or
   // "firmware" (the airframe's torque gains gain_theta, gain_q, gain_i).
-  std::string gains = "paper";
+  std::string gains = "firmware";
   double k1 = 3.0;          // 1/s, pitch error decay rate
   double k2 = 10.0;         // 1/s, auxiliary state decay rate
   double gain_theta = 0.77; // N m/rad, firmware form: pitch-error torque gain (PIVOT_GAIN_THETA)
   double gain_q = 0.16;     // N m s/rad, firmware form: pitch-rate torque gain (PIVOT_GAIN_Q)
   double gain_i = 0.14;     // N m/rad, firmware form: PIVOT_GAIN_I (restarts every step: a second pitch-error gain)
-  double rate_cutoff = 0.0; // Hz, first-order low pass on q in the pivot law (TAKEOFF_CUTOFF_Q); 0: unfiltered gyro
+  double rate_cutoff = 5.0; // Hz, first-order low pass on q in the pivot law (TAKEOFF_CUTOFF_Q); 0: unfiltered gyro
   double l1 = 0.23;         // m, tilt axis -> tail (L1)
   double l2 = 0.16;         // m, CG -> tail (L2)
   double weight_t = 8.56;   // N, thrust scale in W (WEIGHT_T)
   double weight_tilt = 63.0 * kDegToRad;  // rad, tilt scale in W
   double theta_ref_takeoff = 0.0;          // rad, target pitch of the take-off
   double theta_ref_landing = -90.0 * kDegToRad;  // rad, target pitch of the landing
-  double ramp_rate = 0.0;   // rad/s, theta_d ramp (0: step to the target)
+  double ramp_rate = 1.0888;  // rad/s, theta_d ramp (0: step to the target); the firmware take-off module's rate
   double handover_pitch = 5.4 * kDegToRad;  // rad, |pitch| to hand over to INDI
   double handover_rate = 0.1;              // rad/s, |q| to hand over to INDI
   double landing_height = 0.15;            // m, LiDAR range that triggers the landing pivot
