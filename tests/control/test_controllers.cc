@@ -9,6 +9,7 @@
 #include "tiltsitter/control/indi_guidance.h"
 #include "tiltsitter/control/navigation.h"
 #include "tiltsitter/control/pivot.h"
+#include "tiltsitter/math/rotation.h"
 #include "tiltsitter/model/config_io.h"
 #include "tiltsitter/sim/flight.h"
 
@@ -209,6 +210,54 @@ TEST(Pivot, FirmwareFormFliesThePaperTrajectoryOnTheIdealModel) {
   double diff = 0;
   for (size_t k = 0; k < a.size(); ++k) diff = std::max(diff, std::abs(a[k] - b[k]));
   EXPECT_GT(diff, 1e-3);
+}
+
+// The default take-off is the reference airframe's: theta_d starts at the pitch where the spool-up ends and
+// ramps at ramp_rate (the firmware take-off module's 1.0888 rad/s) to the target, with theta_d_dot = ramp_rate
+// in the law while it ramps. Open loop: the measured attitude is held lying on the ground.
+TEST(Pivot, TakeoffReferenceRampsAtTheFirmwareRate) {
+  const ControllerParams p;
+  ASSERT_EQ(p.pivot.ramp_rate, 1.0888);
+  ASSERT_EQ(p.pivot.gains, "firmware");
+  FlightManager fm(p, FlightPlan{});
+  Measurements m;
+  const double theta0 = -88.0 * kDegToRad;
+  m.q_WB_est = Eigen::Quaterniond(Eigen::AngleAxisd(theta0, Eigen::Vector3d::UnitY()));
+  fm.Reset(m, ActuatorVector{}, true, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), 0.0);
+  const double dt = 1.0 / p.indi.rate;
+  int pivot_steps = 0;
+  double worst = 0, first_ref = 0;
+  bool reached = false;
+  for (int k = 0; k < static_cast<int>(4.0 / dt); ++k) {
+    m.t = k * dt;
+    fm.Update(m);
+    if (fm.phase() != Phase::kPivotTakeoff) continue;
+    ++pivot_steps;
+    if (pivot_steps == 1) first_ref = fm.pitch_reference();
+    // The update that ends the spool-up sets theta_d to the pitch; each pivot update then adds one ramp step.
+    const double expected = std::min(p.pivot.theta_ref_takeoff, theta0 + (pivot_steps - 1) * p.pivot.ramp_rate * dt);
+    worst = std::max(worst, std::abs(fm.pitch_reference() - expected));
+    EXPECT_NEAR(fm.pivot_output().x1, EulerZXYFromQuat(m.q_WB_est).pitch - fm.pitch_reference(), 1e-12);
+    reached |= fm.pitch_reference() == p.pivot.theta_ref_takeoff;
+  }
+  EXPECT_EQ(fm.phase(), Phase::kPivotTakeoff);  // lying still: no hand-over
+  EXPECT_NEAR(first_ref, theta0, 1e-12);
+  EXPECT_LT(worst, 1e-9);
+  EXPECT_TRUE(reached);  // 88 deg at 62.4 deg/s: 1.41 s of the 3.5 s in the pivot phase
+  // Not vacuous: a step (ramp_rate 0) puts the reference at the target on the first pivot step.
+  ControllerParams step = p;
+  step.pivot.ramp_rate = 0.0;
+  FlightManager fs(step, FlightPlan{});
+  fs.Reset(m, ActuatorVector{}, true, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), 0.0);
+  int k = 0;
+  for (; fs.phase() != Phase::kPivotTakeoff && k < 2000; ++k) {
+    m.t = k * dt;
+    fs.Update(m);
+  }
+  ASSERT_EQ(fs.phase(), Phase::kPivotTakeoff);
+  m.t = k * dt;
+  fs.Update(m);
+  EXPECT_EQ(fs.pitch_reference(), step.pivot.theta_ref_takeoff);
 }
 
 TEST(Effectiveness, RotorColumnsAreDerivativesOfThePaperEquations) {
