@@ -32,6 +32,9 @@ def sweep_text(evals: int, seeds: int) -> str:
     text = (ROOT / "experiments" / "sweeps" / "pivot_gains.toml").read_text()
     text = re.sub(r"(?m)^maxeval = .*$", f"maxeval = {evals}", text)
     text = re.sub(r"(?m)^tuning_seeds = .*$", f"tuning_seeds = {list(range(1, seeds + 1))}", text)
+    # The base file stays next to the original sweep: name it by its absolute path.
+    sweeps = (ROOT / "experiments" / "sweeps").as_posix()
+    text = re.sub(r'(?m)^base = "([^"/]+)"', lambda m: f'base = "{sweeps}/{m.group(1)}"', text)
     return re.sub(r"(?m)^heldout_seeds = .*$", "heldout_seeds = [1001]", text)
 
 

@@ -5,8 +5,8 @@
         mode, random actions, 2 threads, next-step autoreset), RSS of this
         process sampled --samples times;
   sweep a --sweep-evals evaluation sweep: `tiltsitter tune` on a one-seed
-        pivot take-off sweep (LN_SBPLX over k1, k2, multi-start: one start per
-        100 evaluations, no tolerance stop, so every evaluation is flown) in a
+        pivot take-off sweep (LN_SBPLX over the torque gains gain_theta, gain_q,
+        multi-start: one start per 100 evaluations, no tolerance stop, so every evaluation is flown) in a
         child process, whose RSS is sampled once a second.
 Prints start / end / peak RSS and the growth per step (or per evaluation),
 and writes them as JSON to --out (default soak.json). The issue's full soak:
@@ -73,16 +73,16 @@ xtol_rel = 0
 tuning_seeds = [1]
 heldout_seeds = [2]
 
-[params.k1]
-path = "controller.pivot.k1"
-lower = 0.5
-upper = 15.0
+[params.gain_q]
+path = "controller.pivot.gain_q"
+lower = 0.02
+upper = 3.0
 scale = "log"
 
-[params.k2]
-path = "controller.pivot.k2"
-lower = 2.0
-upper = 40.0
+[params.gain_theta]
+path = "controller.pivot.gain_theta"
+lower = 0.1
+upper = 10.0
 scale = "log"
 
 [scenarios.pivot_takeoff]
