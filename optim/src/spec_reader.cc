@@ -5,7 +5,9 @@
 #include <filesystem>
 #include <map>
 #include <set>
+#include <utility>
 
+#include "tiltsitter/control/schedule.h"
 #include "tiltsitter/model/config_io.h"
 
 namespace tiltsitter::optim::internal {
@@ -202,6 +204,32 @@ std::string InactiveReason(const SimConfig& base, const std::string& path) {
   if ((paper_key && gains != "paper") || (firmware_key && gains != "firmware"))
     return "has no effect with controller.pivot.gains = \"" + gains + "\" (the base's; set gains = \"" +
            (paper_key ? "paper" : "firmware") + "\" in the sweep's base file to tune it)";
+  // The weight curves: each shape reads its own keys (the cosine's are shared by both curves).
+  const auto& sc = base.controller.schedule;
+  for (const auto& [name, curve] : {std::pair<std::string, const CurveParams*>{"tilt", &sc.tilt},
+                                    std::pair<std::string, const CurveParams*>{"elevon", &sc.elevon}}) {
+    const std::string pre = "controller.schedule." + name + ".";
+    if (path.rfind(pre, 0) != 0) continue;
+    const std::string key = path.substr(pre.size());
+    const std::string in = "has no effect with " + pre + "shape = \"" + curve->shape + "\" (the base's; set shape = \"";
+    const bool smooth_key = key == "center_deg" || key == "width_deg" || key == "log10_fwd" || key == "log10_hover";
+    if (smooth_key && curve->shape != "smoothstep") return in + "smoothstep\" in the sweep's base file to tune it)";
+    int k = -1;
+    if (key.size() == 10 && key.rfind("pitch", 0) == 0 && key.compare(6, 4, "_deg") == 0) k = key[5] - '0';
+    if (key.size() == 8 && key.rfind("log10_w", 0) == 0) k = key[7] - '0';
+    if (k >= 0 && k < kMaxScheduleKnots) {
+      if (curve->shape != "pchip") return in + "pchip\" in the sweep's base file to tune it)";
+      if (k >= curve->knots)
+        return "has no effect: knot " + std::to_string(k) + " is beyond " + pre + "knots = " +
+               std::to_string(curve->knots) + " (the base's; the first `knots` knots are used)";
+    }
+  }
+  const bool cosine_key = path == "controller.schedule.hover_end_deg" || path == "controller.schedule.fwd_start_deg" ||
+                          path == "controller.schedule.w_min" || path == "controller.schedule.w_max";
+  if (cosine_key && sc.tilt.shape != "cosine" && sc.elevon.shape != "cosine")
+    return "has no effect: it shapes the cosine curves, and neither controller.schedule.tilt.shape (\"" +
+           sc.tilt.shape + "\") nor controller.schedule.elevon.shape (\"" + sc.elevon.shape +
+           "\") is \"cosine\" in the base";
   return "";
 }
 }  // namespace

@@ -5,6 +5,8 @@
 
 #include <atomic>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <stdexcept>
 
 #include "tiltsitter/model/config_io.h"
@@ -95,6 +97,52 @@ TEST(Sweep, BadFilesNameKeyValueAndRule) {
     EXPECT_NE(msg.find("LN_FOO"), std::string::npos);
     EXPECT_NE(msg.find("params.q.lower"), std::string::npos);
   }
+}
+
+// A weight-curve key the base's shape does not read changes no flight: an error naming the shape.
+TEST(Sweep, CurveKeysOfAnotherShapeAreRefused) {
+  // The defaults use the cosine curves.
+  ExpectSweepError(Replace(SmallSweep(), "controller.pivot.gain_theta", "controller.schedule.tilt.center_deg"),
+                   {"bad.toml:", "params.theta.path", "controller.schedule.tilt.center_deg",
+                    "has no effect with controller.schedule.tilt.shape = \"cosine\"", "set shape = \"smoothstep\""});
+  ExpectSweepError(Replace(SmallSweep(), "controller.pivot.gain_theta", "controller.schedule.elevon.log10_w1"),
+                   {"params.theta.path", "controller.schedule.elevon.shape = \"cosine\"", "set shape = \"pchip\""});
+  // With a base file: pchip tilt (3 knots), smoothstep elevon.
+  const auto dir = std::filesystem::temp_directory_path() / "tiltsitter_curve_keys_test";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "base.toml") << "[controller.schedule.tilt]\nshape = \"pchip\"\nknots = 3\n"
+                                      "[controller.schedule.elevon]\nshape = \"smoothstep\"\n";
+  const std::string origin = (dir / "sweep.toml").string();
+  auto load = [&](const std::string& path, const std::string& lower, const std::string& upper) -> std::string {
+    std::string text = Replace(SmallSweep(), "maxeval = 5\n", "maxeval = 5\nbase = \"base.toml\"\n");
+    text = Replace(text, "path = \"controller.pivot.gain_theta\"\nlower = 0.3\nupper = 3.0\nscale = \"log\"",
+                   "path = \"" + path + "\"\nlower = " + lower + "\nupper = " + upper);
+    try {
+      LoadSweep(text, origin);
+    } catch (const ConfigError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_EQ(load("controller.schedule.tilt.log10_w2", "-3.5", "0.5"), "");       // knot 2 of 3: used
+  EXPECT_EQ(load("controller.schedule.tilt.pitch1_deg", "-70.0", "-52.0"), "");   // used
+  EXPECT_EQ(load("controller.schedule.elevon.center_deg", "-80.0", "-40.0"), "");  // smoothstep key
+  std::string e = load("controller.schedule.tilt.log10_w3", "-3.5", "0.5");
+  EXPECT_NE(e.find("has no effect: knot 3 is beyond controller.schedule.tilt.knots = 3"), std::string::npos) << e;
+  e = load("controller.schedule.tilt.width_deg", "10.0", "50.0");
+  EXPECT_NE(e.find("controller.schedule.tilt.shape = \"pchip\""), std::string::npos) << e;
+  // The cosine keys with neither curve a cosine.
+  e = load("controller.schedule.hover_end_deg", "-50.0", "-40.0");
+  EXPECT_NE(e.find("neither controller.schedule.tilt.shape (\"pchip\") nor controller.schedule.elevon.shape "
+                   "(\"smoothstep\") is \"cosine\""),
+            std::string::npos)
+      << e;
+  // With the defaults (cosine) the same key is a real parameter.
+  EXPECT_NO_THROW(LoadSweep(Replace(SmallSweep(),
+                                    "path = \"controller.pivot.gain_theta\"\nlower = 0.3\nupper = 3.0\nscale = \"log\"",
+                                    "path = \"controller.schedule.hover_end_deg\"\nlower = -50.0\nupper = -40.0"),
+                            "ok.toml"));
+  std::filesystem::remove_all(dir);
 }
 
 TEST(Space, UnitMapsLinAndLogScales) {
