@@ -6,8 +6,8 @@
         process sampled --samples times;
   sweep a --sweep-evals evaluation sweep: `tiltsitter tune` on a one-seed
         pivot take-off sweep (LN_SBPLX over the torque gains gain_theta, gain_q,
-        multi-start: one start per 100 evaluations, no tolerance stop, so every evaluation is flown) in a
-        child process, whose RSS is sampled once a second.
+        multi-start: one start per 100 evaluations, no tolerance stop, so every
+        evaluation is flown) in a child process, whose RSS is sampled once a second.
 Prints start / end / peak RSS and the growth per step (or per evaluation),
 and writes them as JSON to --out (default soak.json). The issue's full soak:
 

@@ -9,6 +9,7 @@
 
 #include <toml++/toml.h>
 
+#include "tiltsitter/control/schedule.h"
 #include "tiltsitter/model/config_io.h"
 
 namespace tiltsitter::optim {
@@ -143,6 +144,42 @@ std::vector<Override> RealConfigFields(SimConfig& config) {
   RealLister l;
   config.Visit(l);
   return l.out;
+}
+
+std::string UnusedFieldReason(const SimConfig& config, const std::string& path) {
+  const std::string& gains = config.controller.pivot.gains;
+  const bool paper_key = path == "controller.pivot.k1" || path == "controller.pivot.k2";
+  const bool firmware_key = path == "controller.pivot.gain_theta" || path == "controller.pivot.gain_q" ||
+                            path == "controller.pivot.gain_i";
+  if ((paper_key && gains != "paper") || (firmware_key && gains != "firmware"))
+    return "has no effect with controller.pivot.gains = \"" + gains + "\" (the base's; set gains = \"" +
+           (paper_key ? "paper" : "firmware") + "\" in the sweep's base file to tune it)";
+  // The weight curves: each shape reads its own keys (the cosine's are shared by both curves).
+  const auto& sc = config.controller.schedule;
+  for (const auto* curve : {&sc.tilt, &sc.elevon}) {
+    const std::string pre = std::string("controller.schedule.") + (curve == &sc.tilt ? "tilt." : "elevon.");
+    if (path.rfind(pre, 0) != 0) continue;
+    const std::string key = path.substr(pre.size());
+    const std::string other =
+        "has no effect with " + pre + "shape = \"" + curve->shape + "\" (the base's; set shape = \"";
+    if ((key == "center_deg" || key == "width_deg" || key == "log10_fwd" || key == "log10_hover") &&
+        curve->shape != "smoothstep")
+      return other + "smoothstep\" in the sweep's base file to tune it)";
+    for (int k = 0; k < kMaxScheduleKnots; ++k) {
+      if (key != "pitch" + std::to_string(k) + "_deg" && key != "log10_w" + std::to_string(k)) continue;
+      if (curve->shape != "pchip") return other + "pchip\" in the sweep's base file to tune it)";
+      if (k >= curve->knots)
+        return "has no effect: knot " + std::to_string(k) + " is beyond " + pre + "knots = " +
+               std::to_string(curve->knots) + " (the base's; the first `knots` knots are used)";
+    }
+  }
+  const bool cosine_key = path == "controller.schedule.hover_end_deg" || path == "controller.schedule.fwd_start_deg" ||
+                          path == "controller.schedule.w_min" || path == "controller.schedule.w_max";
+  if (cosine_key && sc.tilt.shape != "cosine" && sc.elevon.shape != "cosine")
+    return "has no effect: it shapes the cosine curves, and neither controller.schedule.tilt.shape (\"" +
+           sc.tilt.shape + "\") nor controller.schedule.elevon.shape (\"" + sc.elevon.shape +
+           "\") is \"cosine\" in the base";
+  return "";
 }
 
 SimConfig ApplyOverrides(const SimConfig& base, const std::vector<Override>& overrides, const std::string& origin) {

@@ -5,9 +5,7 @@
 #include <filesystem>
 #include <map>
 #include <set>
-#include <utility>
 
-#include "tiltsitter/control/schedule.h"
 #include "tiltsitter/model/config_io.h"
 
 namespace tiltsitter::optim::internal {
@@ -193,47 +191,6 @@ void ReadBase(Reader& r, const toml::table& section, const std::string& prefix, 
   }
 }
 
-namespace {
-// Why a real-valued path has no effect on flights with `base` ("" when it has): the pivot law uses
-// either the paper form's k1, k2 or the firmware form's torque gains, never both.
-std::string InactiveReason(const SimConfig& base, const std::string& path) {
-  const std::string& gains = base.controller.pivot.gains;
-  const bool paper_key = path == "controller.pivot.k1" || path == "controller.pivot.k2";
-  const bool firmware_key = path == "controller.pivot.gain_theta" || path == "controller.pivot.gain_q" ||
-                            path == "controller.pivot.gain_i";
-  if ((paper_key && gains != "paper") || (firmware_key && gains != "firmware"))
-    return "has no effect with controller.pivot.gains = \"" + gains + "\" (the base's; set gains = \"" +
-           (paper_key ? "paper" : "firmware") + "\" in the sweep's base file to tune it)";
-  // The weight curves: each shape reads its own keys (the cosine's are shared by both curves).
-  const auto& sc = base.controller.schedule;
-  for (const auto& [name, curve] : {std::pair<std::string, const CurveParams*>{"tilt", &sc.tilt},
-                                    std::pair<std::string, const CurveParams*>{"elevon", &sc.elevon}}) {
-    const std::string pre = "controller.schedule." + name + ".";
-    if (path.rfind(pre, 0) != 0) continue;
-    const std::string key = path.substr(pre.size());
-    const std::string in = "has no effect with " + pre + "shape = \"" + curve->shape + "\" (the base's; set shape = \"";
-    const bool smooth_key = key == "center_deg" || key == "width_deg" || key == "log10_fwd" || key == "log10_hover";
-    if (smooth_key && curve->shape != "smoothstep") return in + "smoothstep\" in the sweep's base file to tune it)";
-    int k = -1;
-    if (key.size() == 10 && key.rfind("pitch", 0) == 0 && key.compare(6, 4, "_deg") == 0) k = key[5] - '0';
-    if (key.size() == 8 && key.rfind("log10_w", 0) == 0) k = key[7] - '0';
-    if (k >= 0 && k < kMaxScheduleKnots) {
-      if (curve->shape != "pchip") return in + "pchip\" in the sweep's base file to tune it)";
-      if (k >= curve->knots)
-        return "has no effect: knot " + std::to_string(k) + " is beyond " + pre + "knots = " +
-               std::to_string(curve->knots) + " (the base's; the first `knots` knots are used)";
-    }
-  }
-  const bool cosine_key = path == "controller.schedule.hover_end_deg" || path == "controller.schedule.fwd_start_deg" ||
-                          path == "controller.schedule.w_min" || path == "controller.schedule.w_max";
-  if (cosine_key && sc.tilt.shape != "cosine" && sc.elevon.shape != "cosine")
-    return "has no effect: it shapes the cosine curves, and neither controller.schedule.tilt.shape (\"" +
-           sc.tilt.shape + "\") nor controller.schedule.elevon.shape (\"" + sc.elevon.shape +
-           "\") is \"cosine\" in the base";
-  return "";
-}
-}  // namespace
-
 ParameterSpace ReadParams(Reader& r, const toml::table& doc, const SimConfig& base) {
   std::map<std::string, double> fields;
   {
@@ -264,7 +221,7 @@ ParameterSpace ReadParams(Reader& r, const toml::table& doc, const SimConfig& ba
       ok = false;
     }
     if (ok) {
-      const std::string why = InactiveReason(base, p.path);
+      const std::string why = UnusedFieldReason(base, p.path);
       if (!why.empty()) {
         r.Error(t->get("path"), P + "path", " = \"" + p.path + "\": " + why);
         ok = false;

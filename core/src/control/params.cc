@@ -161,7 +161,9 @@ void PivotParams::Visit(ParamVisitor& v) {
                  Range::Closed(-30, 30)), theta_ref_takeoff);
   v.Real(DegSpec("theta_ref_landing_deg", "paper", "landing target pitch", Range::Closed(-120, -45)),
          theta_ref_landing);
-  v.Real(DegSpec("ramp_rate_deg", "airframe", "theta_d ramp rate in deg/s (0: step; the firmware's take-off module: 1.0888 rad/s)", Range::NonNegative()),
+  v.Real(DegSpec("ramp_rate_deg", "airframe",
+                 "theta_d ramp rate in deg/s (0: step; the firmware's take-off module: 1.0888 rad/s)",
+                 Range::NonNegative()),
          ramp_rate);
   v.Real(DegSpec("handover_pitch_deg", "paper", "|pitch| for the hand-over to INDI", Range::Positive()),
          handover_pitch);

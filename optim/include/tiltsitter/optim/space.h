@@ -49,6 +49,10 @@ class ParameterSpace {
 // The real-valued fields of SimConfig: path -> current value in file units.
 std::vector<Override> RealConfigFields(SimConfig& config);
 
+// Why the real-valued field `path` changes no flight of `config` ("" when it can): a gain of the
+// pivot-law form the config does not use, or a weight-curve key its curve's shape does not read.
+std::string UnusedFieldReason(const SimConfig& config, const std::string& path);
+
 // Sets the fields named by `overrides` (file units) on a copy of `base` and
 // validates it. Throws ConfigError naming `origin`, the path, the value and
 // the rule (unknown path, integer or choice field, violated range or rule).
