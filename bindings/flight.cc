@@ -77,6 +77,8 @@ py::dict SummaryDict(const FlightSummary& S) {
   d["transitions"] = trs;  // pitch effectiveness in (rad/s^2)/rad, see TransitionStats
   d["forward_flight"] = py::dict(py::arg("roll_error_mean_deg") = S.roll_error_mean * kRadToDeg,
                                  py::arg("roll_error_max_deg") = S.roll_error_max * kRadToDeg,
+                                 py::arg("sideslip_mean_deg") = S.sideslip_mean * kRadToDeg,
+                                 py::arg("sideslip_max_deg") = S.sideslip_max * kRadToDeg,
                                  py::arg("saturation_tilt") = S.forward_saturation_tilt,
                                  py::arg("saturation_elevon") = S.forward_saturation_elevon,
                                  py::arg("samples") = S.forward_samples);

@@ -495,6 +495,11 @@ TEST(FlightLoop, FullMissionCompletes) {
   EXPECT_LT(S.cruise_airspeed_p95, 19.0);
   EXPECT_TRUE(S.landed_at_rest);
   EXPECT_LT(S.saturation_any, 0.01);
+  // The heading follows the air-relative velocity: with the wind estimated along the pitot
+  // axis the mean |sideslip| in forward flight is 4.4 deg (the crosswind of the first leg
+  // is unobservable until the first turn); a wind estimate that leaves the crosswind out
+  // flies the crosswind legs at 20-25 deg (mean 14 deg).
+  EXPECT_LT(S.sideslip_mean, 8.0 * kDegToRad);
   // Phases in order: ground, spool, pivot take-off, flight, pivot landing, disarmed.
   ASSERT_EQ(S.events.size(), 5u);
   EXPECT_EQ(S.events[2].to, Phase::kFlight);

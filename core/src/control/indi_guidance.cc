@@ -21,10 +21,9 @@ Eigen::Vector3d ClampNorm(const Eigen::Vector3d& v, double max) {
 }  // namespace
 
 IndiGuidance::IndiGuidance(const ControllerParams& p)
-    : p_(p), dt_(1.0 / p.indi.rate), ins_(p.indi.rate) {
+    : p_(p), dt_(1.0 / p.indi.rate), ins_(p.indi.rate), wind_est_(p.guidance) {
   accel_filter_.Design(p.guidance.accel_cutoff, p.indi.rate);
   state_filter_.Design(p.guidance.accel_cutoff, p.indi.rate);
-  wind_filter_.Design(0.2, p.indi.rate);
   lift_filter_.Design(p.guidance.accel_cutoff, p.indi.rate);
   airspeed_filter_.Design(p.guidance.airspeed_cutoff, p.indi.rate);
 }
@@ -36,8 +35,8 @@ void IndiGuidance::Reset(const Measurements& m, const Eigen::Vector3d& p_W, cons
   const Eigen::Vector3d a_W = m.q_WB_est * m.accel_B + Eigen::Vector3d(0, 0, kGravity);
   accel_filter_.Reset(a_W);
   state_filter_.Reset(Eigen::Vector3d(e.roll, e.pitch, thrust_z));
-  wind_ = Eigen::Vector3d::Zero();
-  wind_filter_.Reset(wind_);
+  wind_est_.Reset();
+  wind_ = wind_est_.wind_W();
   lift_ = 0;
   lift_filter_.Reset(Eigen::Matrix<double, 1, 1>::Zero());
   airspeed_f_ = m.airspeed_valid ? m.airspeed : 0.0;
@@ -67,17 +66,13 @@ AttitudeSetpoint IndiGuidance::Update(const Measurements& m, const GuidanceSetpo
   // Specific lift along -x_B from the measured specific force (thrust acts along -z_B only).
   lift_ = std::max(0.0, lift_filter_.Update(Eigen::Matrix<double, 1, 1>(-m.accel_B.x()))(0));
 
-  // Wind estimate from the wind triangle |v - w| = V (pitot magnitude only, so an error in
-  // heading does not leak into it): a gradient step per update while the pitot is valid.
   const double V = m.airspeed_valid ? m.airspeed : 0.0;
   const bool fwd = m.airspeed_valid && V > gp.fwd_airspeed;
   airspeed_f_ = airspeed_filter_.Update(Eigen::Matrix<double, 1, 1>(V))(0);
-  if (fwd) {
-    Eigen::Vector3d va = v - wind_;
-    va.z() = 0;
-    const double n = va.norm();
-    if (n > 1.0) wind_ += gp.wind_gain * dt_ * (n - V) * va / n;
-  }
+  // Wind: each new valid pitot reading is a measurement along the nose (-z_B).
+  wind_est_.Predict(dt_);
+  if (m.airspeed_valid && m.airspeed_updated) wind_est_.Update(-R.col(2), v, m.airspeed);
+  wind_ = wind_est_.wind_W();
 
   // PD -> acceleration reference.
   Eigen::Vector3d v_sp;

@@ -250,7 +250,7 @@ FlightResult RunFlight(const SimConfig& config, const Scenario& sc, std::uint64_
   TransitionStats tr;
   std::int64_t tr_n = 0, tr_sat_t = 0, tr_sat_e = 0;
   double tr_m_tilt = 0, tr_m_elev = 0, tr_v = 0;
-  double roll_err_sum = 0;
+  double roll_err_sum = 0, beta_sum = 0;
   std::int64_t fwd_n = 0, fwd_sat_t = 0, fwd_sat_e = 0;
   double no_contact_since = -1;
   // Closes the open transition window into S.transitions (completed: it reached the other side;
@@ -332,6 +332,10 @@ FlightResult RunFlight(const SimConfig& config, const Scenario& sc, std::uint64_
           ++fwd_n;
           fwd_sat_t += sat[kTiltL] || sat[kTiltR];
           fwd_sat_e += sat[kElevonL] || sat[kElevonR];
+          const Vector3d va = sim.v_air_B();
+          const double beta = std::abs(std::asin(std::clamp(va.y() / std::max(va.norm(), 1e-9), -1.0, 1.0)));
+          beta_sum += beta;
+          S.sideslip_max = std::max(S.sideslip_max, beta);
         }
         {
           const Side now = pitch_true > kTransitionHoverPitch    ? Side::kHover
@@ -430,6 +434,10 @@ FlightResult RunFlight(const SimConfig& config, const Scenario& sc, std::uint64_
       lw.Add("p", b.w_B.x()); lw.Add("q", b.w_B.y()); lw.Add("r", b.w_B.z());
       lw.Add("airspeed", sim.v_air_B().norm());
       lw.Add("wind_N", wind.x()); lw.Add("wind_E", wind.y()); lw.Add("wind_D", wind.z());
+      {
+        const Eigen::Vector3d& we = fm.guidance().wind_estimate();
+        lw.Add("wind_est_N", we.x()); lw.Add("wind_est_E", we.y());
+      }
       lw.Add("meas_roll", em.roll); lw.Add("meas_pitch", em.pitch); lw.Add("meas_yaw", em.yaw);
       lw.Add("meas_p", m.gyro_B.x()); lw.Add("meas_q", m.gyro_B.y()); lw.Add("meas_r", m.gyro_B.z());
       lw.Add("meas_airspeed", m.airspeed); lw.Add("meas_airspeed_valid", m.airspeed_valid);
@@ -508,6 +516,7 @@ FlightResult RunFlight(const SimConfig& config, const Scenario& sc, std::uint64_
   S.forward_samples = static_cast<int>(fwd_n);
   if (fwd_n > 0) {
     S.roll_error_mean = roll_err_sum / fwd_n;
+    S.sideslip_mean = beta_sum / fwd_n;
     S.forward_saturation_tilt = static_cast<double>(fwd_sat_t) / fwd_n;
     S.forward_saturation_elevon = static_cast<double>(fwd_sat_e) / fwd_n;
   }

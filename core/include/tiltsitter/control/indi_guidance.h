@@ -15,6 +15,7 @@
 #include "tiltsitter/control/indi_attitude.h"
 #include "tiltsitter/control/ins.h"
 #include "tiltsitter/control/params.h"
+#include "tiltsitter/control/wind_estimator.h"
 #include "tiltsitter/control/wls.h"
 #include "tiltsitter/math/filters.h"
 #include "tiltsitter/math/rotation.h"
@@ -44,6 +45,7 @@ class IndiGuidance {
   const Eigen::Vector3d& accel_ref() const { return a_ref_; }
   const Eigen::Vector3d& speed_ref() const { return v_sp_; }
   const Eigen::Vector3d& wind_estimate() const { return wind_; }
+  const WindEstimator& wind_estimator() const { return wind_est_; }
   const EulerZXY& euler_ref() const { return euler_sp_; }
   const Eigen::Matrix3d& G() const { return G_; }
   const WlsResult<3>& wls() const { return wls_; }
@@ -55,8 +57,8 @@ class IndiGuidance {
   Butterworth2<3> accel_filter_;
   Butterworth2<3> state_filter_;  // roll, pitch, thrust_z through the same filter as the accelerations
   Eigen::Vector3d a_ref_ = Eigen::Vector3d::Zero(), v_sp_ = Eigen::Vector3d::Zero();
-  Eigen::Vector3d wind_ = Eigen::Vector3d::Zero();
-  Butterworth2<3> wind_filter_;
+  WindEstimator wind_est_;
+  Eigen::Vector3d wind_ = Eigen::Vector3d::Zero();  // wind_est_'s, this step
   double lift_ = 0;  // m/s^2, specific lift estimate (filtered)
   Butterworth2<1> lift_filter_;
   Butterworth2<1> airspeed_filter_;

@@ -86,7 +86,10 @@ struct GuidanceParams {
   double airspeed_gain = 2.0;   // 1/s, forward flight: airspeed error -> acceleration along the path
   double airspeed_cutoff = 2.0; // Hz, Butterworth on the pitot airspeed for that loop
   double max_accel_long = 3.0;  // m/s^2, forward flight: along-path acceleration limit
-  double wind_gain = 0.05;      // 1/s per (m/s), wind-triangle estimator step
+  // Wind estimator (a Kalman filter on the pitot-axis reading, WindEstimator).
+  double wind_process_noise = 0.3;  // m/s/sqrt(s), random walk of the wind it follows
+  double wind_meas_noise = 1.0;     // m/s, std of one reading's error (pitot noise, turbulence)
+  double wind_prior_sigma = 5.0;    // m/s, std of the wind before the first reading
   std::array<double, 3> wu{1.0, 1.0, 1.0};      // roll, pitch, thrust
   std::array<double, 3> wv{100.0, 100.0, 1.0};  // north, east, down
   void Visit(ParamVisitor& v);

@@ -108,6 +108,8 @@ struct FlightSummary {
   // (ZXY roll) error |roll - roll_ref| (rad) and the fraction of those steps
   // with a tilt / an elevon command on a limit.
   double roll_error_mean = 0, roll_error_max = 0;
+  // |sideslip| (rad) of the air-relative velocity (its span-wise y_B part) in those steps.
+  double sideslip_mean = 0, sideslip_max = 0;
   double forward_saturation_tilt = 0, forward_saturation_elevon = 0;
   int forward_samples = 0;           // control steps in forward flight
   // Upright ground start: first lift-off (s, -1: none) and tipping over on the ground.
