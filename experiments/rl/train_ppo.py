@@ -101,6 +101,7 @@ def main(argv=None):
     args = parse_args(argv)
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.logger import configure as configure_logger
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
     import torch
 
@@ -138,6 +139,9 @@ def main(argv=None):
                 learning_rate=args.lr, gamma=args.gamma, gae_lambda=0.95, clip_range=0.2, ent_coef=0.0,
                 policy_kwargs=dict(net_arch=[128, 128], activation_fn=torch.nn.Tanh), seed=args.seed,
                 device="cpu", verbose=0)
+    # SB3's own log (losses, KL, explained variance per update) goes to OUT/progress.csv;
+    # without a logger set it would create an empty SB3-<date> directory in the system temp dir.
+    model.set_logger(configure_logger(str(args.out), ["csv"]))
     t0 = time.time()
     model.learn(total_timesteps=int(args.timesteps), callback=Progress())
     elapsed = time.time() - t0

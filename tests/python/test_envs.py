@@ -337,6 +337,9 @@ def test_train_ppo_smoke_runs(tmp_path):
     summary = mod.main(["--smoke", "--out", str(tmp_path)])
     assert summary["timesteps"] >= 4096
     assert (tmp_path / "policy.zip").exists() and (tmp_path / "learning_curve.png").exists()
+    # SB3's per-update log lands next to the policy (and not in a stray temp directory).
+    header = (tmp_path / "progress.csv").read_text().splitlines()[0].split(",")
+    assert "train/approx_kl" in header and "time/total_timesteps" in header
     # The evaluation the example documents ran on both policies, from 1 m.
     for who in ("policy", "random"):
         ev = summary["eval"][who]
