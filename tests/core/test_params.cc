@@ -114,6 +114,19 @@ TEST(Params, ErrorsNameFileKeyValueRule) {
   EXPECT_NE(e.find("wind.preset"), std::string::npos) << e;
 }
 
+TEST(Params, WindEstimatorNoisesAreBoundedAndTheOldGainIsGone) {
+  // Bounded so the estimator's covariance (squares of these) stays finite.
+  std::string e = LoadError("[controller.guidance]\nwind_prior_sigma = 500\n");
+  EXPECT_NE(e.find("test.toml:2: controller.guidance.wind_prior_sigma = 500: must be in [0.001, 100]"),
+            std::string::npos) << e;
+  e = LoadError("[controller.guidance]\nwind_meas_noise = 0\n");
+  EXPECT_NE(e.find("controller.guidance.wind_meas_noise = 0: must be in [0.001, 100]"), std::string::npos) << e;
+  e = LoadError("[controller.guidance]\nwind_process_noise = -1\n");
+  EXPECT_NE(e.find("controller.guidance.wind_process_noise = -1: must be in [0, 100]"), std::string::npos) << e;
+  e = LoadError("[controller.guidance]\nwind_gain = 0.05\n");
+  EXPECT_NE(e.find("controller.guidance.wind_gain: unknown key"), std::string::npos) << e;
+}
+
 TEST(Params, PivotGainFormsAreValidated) {
   SimConfig c;
   LoadToml("[controller.pivot]\ngains = \"firmware\"\ngain_theta = 0.5\ngain_q = 0.1\ngain_i = 0.0\n"

@@ -123,13 +123,14 @@ void GuidanceParams::Visit(ParamVisitor& v) {
          airspeed_cutoff);
   v.Real(Spec("max_accel_long", "m/s^2", "estimate", "forward flight: path acceleration limit", Range::Positive()),
          max_accel_long);
+  // Bounded above so that the covariance (squares, sums of squares) stays finite.
   v.Real(Spec("wind_process_noise", "m/s/sqrt(s)", "estimate",
-              "wind estimator: random walk of the wind it follows", Range::NonNegative()), wind_process_noise);
+              "wind estimator: random walk of the wind it follows", Range::Closed(0, 100)), wind_process_noise);
   v.Real(Spec("wind_meas_noise", "m/s", "estimate",
-              "wind estimator: std of one pitot-axis reading's error (noise, turbulence)", Range::Positive()),
-         wind_meas_noise);
+              "wind estimator: std of one pitot-axis reading's error (noise, turbulence)",
+              Range{1e-3, 100, false, false}), wind_meas_noise);
   v.Real(Spec("wind_prior_sigma", "m/s", "estimate", "wind estimator: std of the wind before the first reading",
-              Range::Positive()), wind_prior_sigma);
+              Range{1e-3, 100, false, false}), wind_prior_sigma);
   v.Real(Spec("wu_roll", "-", "paper", "WLS input weight of roll", Range::Positive()), wu[0]);
   v.Real(Spec("wu_pitch", "-", "paper", "WLS input weight of pitch", Range::Positive()), wu[1]);
   v.Real(Spec("wu_thrust", "-", "paper", "WLS input weight of thrust", Range::Positive()), wu[2]);
