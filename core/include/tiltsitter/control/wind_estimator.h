@@ -18,7 +18,10 @@ namespace tiltsitter {
 
 class WindEstimator {
  public:
-  explicit WindEstimator(const GuidanceParams& p) : p_(p) { Reset(); }
+  explicit WindEstimator(const GuidanceParams& p)
+      : q_(p.wind_process_noise), r_(p.wind_meas_noise), prior_(p.wind_prior_sigma) {
+    Reset();
+  }
   // Zero wind, covariance prior_sigma^2 I.
   void Reset();
   // Time update over dt (s): covariance grows by process_noise^2 dt.
@@ -34,7 +37,7 @@ class WindEstimator {
   const Eigen::Matrix2d& covariance() const { return P_; }
 
  private:
-  GuidanceParams p_;
+  double q_, r_, prior_;  // process noise (m/s/sqrt(s)), reading error (m/s), prior std (m/s)
   Eigen::Vector2d w_ = Eigen::Vector2d::Zero();
   Eigen::Matrix2d P_ = Eigen::Matrix2d::Zero();
 };
