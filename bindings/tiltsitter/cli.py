@@ -241,6 +241,10 @@ def _print_summary(s):
     ca = s["cruise_airspeed"]
     if ca["samples"]:
         rows.append(("cruise airspeed", f"{ca['mean']:.2f} m/s (5-95 %: {ca['p05']:.2f}-{ca['p95']:.2f})"))
+    ff = s["forward_flight"]
+    if ff["samples"]:
+        rows.append(("forward flight", f"bank error mean {ff['roll_error_mean_deg']:.1f} deg, |sideslip| mean "
+                                       f"{ff['sideslip_mean_deg']:.1f} deg (max {ff['sideslip_max_deg']:.1f})"))
     sat = s["saturation_fraction"]
     rows.append(("saturation", f"any {100 * sat['any']:.2f} %, tilt {100 * sat['tilt']:.2f} %, "
                                f"elevon {100 * sat['elevon']:.2f} %"))

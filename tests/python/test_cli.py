@@ -33,6 +33,24 @@ def test_fly_writes_log_summary_and_plots(tmp_path):
         assert (out / png).stat().st_size > 10000
 
 
+def test_fly_reports_sideslip_and_logs_the_wind_estimate(tmp_path):
+    """Forward flight in the gusty crosswind: the summary names the sideslip, the log has the guidance's
+    wind estimate, which after the zig-zag's heading changes is near the wind the aircraft met."""
+    out = tmp_path / "zz"
+    r = run("fly", "roll_zigzag", "--out", str(out), "--seed", "2", "--wind", "paper_outdoor")
+    assert r.returncode == 0, r.stderr
+    assert "sideslip" in r.stdout
+    s = json.loads((out / "summary.json").read_text())
+    ff = s["forward_flight"]
+    assert ff["samples"] > 1000 and 0 < ff["sideslip_mean_deg"] < 8.0 and ff["sideslip_mean_deg"] <= ff["sideslip_max_deg"]
+    rows = list(csv.DictReader(open(out / "log.csv")))
+    t = [float(x["t"]) for x in rows]
+    last = [x for x, ti in zip(rows, t) if ti > t[-1] - 10.0]
+    for k in ("N", "E"):
+        true_mean = sum(float(x["wind_" + k]) for x in last) / len(last)
+        assert abs(float(rows[-1]["wind_est_" + k]) - true_mean) < 2.0, k
+
+
 def test_fly_keeps_the_wind_of_the_params_file(tmp_path):
     # hover's default wind is paper_outdoor; a [wind] table in --params replaces it, --wind both.
     w = tmp_path / "w.toml"
