@@ -90,7 +90,9 @@ struct FlightSummary {
   std::array<double, 6> saturation{};  // per actuator
   double saturation_any = 0;           // any actuator
   double saturation_elevon = 0, saturation_tilt = 0;
-  // Tracking in flight: |p - p_ref| (m).
+  // Tracking in flight: |p - p_ref| (m), p_ref the navigator's reference point (route leg: the
+  // nearest track point at the leg's height; vertical leg: the ramped point; hover / goto leg:
+  // the target itself, so an approach counts its distance to go).
   double pos_error_mean = 0, pos_error_rms = 0;
   // Vertical legs: mean horizontal distance from the vertical path (m).
   double climb_error_mean = 0, descent_error_mean = 0;
