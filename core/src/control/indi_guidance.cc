@@ -36,7 +36,6 @@ void IndiGuidance::Reset(const Measurements& m, const Eigen::Vector3d& p_W, cons
   accel_filter_.Reset(a_W);
   state_filter_.Reset(Eigen::Vector3d(e.roll, e.pitch, thrust_z));
   wind_est_.Reset();
-  wind_ = wind_est_.wind_W();
   lift_ = 0;
   lift_filter_.Reset(Eigen::Matrix<double, 1, 1>::Zero());
   airspeed_f_ = m.airspeed_valid ? m.airspeed : 0.0;
@@ -72,7 +71,7 @@ AttitudeSetpoint IndiGuidance::Update(const Measurements& m, const GuidanceSetpo
   // Wind: each new valid pitot reading is a measurement along the nose (-z_B).
   wind_est_.Predict(dt_);
   if (m.airspeed_valid && m.airspeed_updated) wind_est_.Update(-R.col(2), v, m.airspeed);
-  wind_ = wind_est_.wind_W();
+  const Eigen::Vector3d& wind = wind_est_.wind_W();
 
   // PD -> acceleration reference.
   Eigen::Vector3d v_sp;
@@ -106,7 +105,7 @@ AttitudeSetpoint IndiGuidance::Update(const Measurements& m, const GuidanceSetpo
     // lateral acceleration (a coordinated turn), instead of braking into a turn.
     const Eigen::Vector3d u = vh / vh.norm();
     const Eigen::Vector3d n(-u.y(), u.x(), 0.0);
-    Eigen::Vector3d va_sp = v_sp - wind_;
+    Eigen::Vector3d va_sp = v_sp - wind;
     va_sp.z() = 0;
     const double a_long = std::clamp(gp.airspeed_gain * (va_sp.norm() - airspeed_f_), -gp.max_accel_long,
                                      gp.max_accel_long);
@@ -159,7 +158,7 @@ AttitudeSetpoint IndiGuidance::Update(const Measurements& m, const GuidanceSetpo
   if (fwd) {
     // Coordinated-turn rate plus a proportional correction of the sideslip, estimated as the
     // angle between the heading and the air-relative velocity (ground velocity - wind).
-    const Eigen::Vector3d va = v - wind_;
+    const Eigen::Vector3d va = v - wind;
     double beta = 0;
     if (std::hypot(va.x(), va.y()) > 1.0) beta = WrapPi(std::atan2(va.y(), va.x()) - e.yaw);
     yaw_rate = kGravity * std::tan(euler_sp_.roll) / V + gp.heading_gain * beta -

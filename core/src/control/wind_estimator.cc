@@ -14,11 +14,11 @@ void WindEstimator::Predict(double dt) {
 bool WindEstimator::Update(const Eigen::Vector3d& nose_W, const Eigen::Vector3d& v_W, double V) {
   const Eigen::Vector2d H(nose_W.x(), nose_W.y());
   if (H.squaredNorm() < 0.25) return false;
-  const double innovation = nose_W.dot(v_W) - V - H.dot(w_);
+  const double innovation = nose_W.dot(v_W) - V - H.dot(w_.head<2>());
   const Eigen::Vector2d PH = P_ * H;
   const double S = H.dot(PH) + r_ * r_;
   const Eigen::Vector2d K = PH / S;
-  w_ += K * innovation;
+  w_.head<2>() += K * innovation;
   // Joseph form: stays symmetric and positive definite in floating point.
   const Eigen::Matrix2d IKH = Eigen::Matrix2d::Identity() - K * H.transpose();
   P_ = IKH * P_ * IKH.transpose() + (r_ * r_) * K * K.transpose();

@@ -44,8 +44,7 @@ class IndiGuidance {
   const Ins& ins() const { return ins_; }
   const Eigen::Vector3d& accel_ref() const { return a_ref_; }
   const Eigen::Vector3d& speed_ref() const { return v_sp_; }
-  const Eigen::Vector3d& wind_estimate() const { return wind_; }
-  const WindEstimator& wind_estimator() const { return wind_est_; }
+  const Eigen::Vector3d& wind_estimate() const { return wind_est_.wind_W(); }
   const EulerZXY& euler_ref() const { return euler_sp_; }
   const Eigen::Matrix3d& G() const { return G_; }
   const WlsResult<3>& wls() const { return wls_; }
@@ -58,7 +57,6 @@ class IndiGuidance {
   Butterworth2<3> state_filter_;  // roll, pitch, thrust_z through the same filter as the accelerations
   Eigen::Vector3d a_ref_ = Eigen::Vector3d::Zero(), v_sp_ = Eigen::Vector3d::Zero();
   WindEstimator wind_est_;
-  Eigen::Vector3d wind_ = Eigen::Vector3d::Zero();  // wind_est_'s, this step
   double lift_ = 0;  // m/s^2, specific lift estimate (filtered)
   Butterworth2<1> lift_filter_;
   Butterworth2<1> airspeed_filter_;

@@ -33,12 +33,12 @@ class WindEstimator {
   bool Update(const Eigen::Vector3d& nose_W, const Eigen::Vector3d& v_W, double V);
 
   // Horizontal wind (m/s, NED, z = 0).
-  Eigen::Vector3d wind_W() const { return Eigen::Vector3d(w_.x(), w_.y(), 0.0); }
+  const Eigen::Vector3d& wind_W() const { return w_; }
   const Eigen::Matrix2d& covariance() const { return P_; }
 
  private:
   double q_, r_, prior_;  // process noise (m/s/sqrt(s)), reading error (m/s), prior std (m/s)
-  Eigen::Vector2d w_ = Eigen::Vector2d::Zero();
+  Eigen::Vector3d w_ = Eigen::Vector3d::Zero();  // z stays 0
   Eigen::Matrix2d P_ = Eigen::Matrix2d::Zero();
 };
 
