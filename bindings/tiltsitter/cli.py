@@ -264,8 +264,10 @@ def _print_summary(s):
 
 def cmd_scenarios(args):
     from ._core import scenarios
-    for name, desc in scenarios():
-        print(f"  {name:<14} {desc}")
+    rows = scenarios()
+    width = max(len(name) for name, _ in rows)
+    for name, desc in rows:
+        print(f"  {name:<{width}}  {desc}")
     return 0
 
 

@@ -37,6 +37,9 @@ PAPER = {  # numbers quoted in the paper's text
 }
 
 AGREES, QUALITATIVE, DIFFERS, INFO = "agrees", "qualitative only", "differs", "info"
+# A claim whose truth hangs on a condition the paper does not report: the row gives each case.
+UNDETERMINED = "undetermined"
+VERDICTS = (AGREES, QUALITATIVE, DIFFERS, UNDETERMINED, INFO)
 
 
 # ------------------------------------------------------------------ flights
@@ -519,11 +522,32 @@ class ClimbDescent(Experiment):
     def seeds(self):
         return [1, 2] if self.quick else [1, 2, 3, 4, 5]
 
+    # The face of the upright wing the north_4 wind meets (the paper does not give its heading):
+    # the headline rows fly the belly into the wind; the other two are flown for the heading rows.
+    HEADINGS = (("belly", "climb_descent"), ("back", "climb_descent_back"), ("span", "climb_descent_span"))
+
     def flights(self):
-        return [Flight("climb_descent", v, "north_4", s) for v in ("tre", "e") for s in self.seeds()]
+        return [Flight(sc, v, "north_4", s) for _, sc in self.HEADINGS for v in ("tre", "e") for s in self.seeds()]
+
+    @staticmethod
+    def descent_saturation(rs):
+        """Mean share of the descent-leg steps (leg 3, in flight) with an elevon on its limit, and the
+        share of the saturated elevon-steps on the downward limit (None when none saturated)."""
+        fr, down, n_sat = [], 0, 0
+        for r in rs:
+            log = r["log"]
+            m = (log["leg"] == 3) & (log["phase"] == PHASE_FLIGHT)
+            fr.append(float(_sat_elevon(log)[m].mean()) if m.any() else 0.0)
+            for side in ("L", "R"):
+                at = m & (log[f"sat_elevon_{side}"] > 0)
+                n_sat += int(at.sum())
+                down += int((at & (log[f"act_elevon_{side}"] < 0)).sum())
+        return _mean(fr), (down / n_sat if n_sat else None)
 
     def analyse(self, results, out, params):
-        rs = {v: [results[Flight("climb_descent", v, "north_4", s).key] for s in self.seeds()] for v in ("tre", "e")}
+        by_face = {face: {v: [results[Flight(sc, v, "north_4", s).key] for s in self.seeds()] for v in ("tre", "e")}
+                   for face, sc in self.HEADINGS}
+        rs = by_face["belly"]
         err = {v: {k: _mean([r["summary"]["position_error_m"][f"{k}_mean"] for r in rs[v]
                              if r["summary"]["position_error_m"][f"{k}_mean"] > 0]) for k in ("climb", "descent")}
                for v in rs}
@@ -532,17 +556,20 @@ class ClimbDescent(Experiment):
         # below zero (downward; positive is trailing edge up, as in the paper).
         desc_sat, desc_down = {}, {}
         for v in rs:
-            fr, down, n_sat = [], 0, 0
-            for r in rs[v]:
-                log = r["log"]
-                m = (log["leg"] == 3) & (log["phase"] == PHASE_FLIGHT)
-                fr.append(float(_sat_elevon(log)[m].mean()) if m.any() else 0.0)
-                for side in ("L", "R"):
-                    at = m & (log[f"sat_elevon_{side}"] > 0)
-                    n_sat += int(at.sum())
-                    down += int((at & (log[f"act_elevon_{side}"] < 0)).sum())
-            desc_sat[v] = _mean(fr)
-            desc_down[v] = down / n_sat if n_sat else None
+            desc_sat[v], desc_down[v] = self.descent_saturation(rs[v])
+        # The same for each face of the wing the wind meets.
+        faces = {}
+        for face, per in by_face.items():
+            sat_e, down_e = self.descent_saturation(per["e"])
+            sat_t, _ = self.descent_saturation(per["tre"])
+            faces[face] = {
+                "e_completed": sum(r["summary"]["success"] for r in per["e"]),
+                "tre_completed": sum(r["summary"]["success"] for r in per["tre"]),
+                "e_descent_saturation": sat_e, "e_descent_saturation_downward_share": down_e,
+                "tre_descent_saturation": sat_t,
+                "e_descent_error_m": _mean([r["summary"]["position_error_m"]["descent_mean"] for r in per["e"]
+                                            if r["summary"]["position_error_m"]["descent_mean"] > 0]),
+            }
         done = {v: sum(r["summary"]["success"] for r in rs[v]) for v in rs}
         # Seeds whose flight reached the descent leg (a crash in the climb or the hover leaves none).
         reached = {v: sum(bool(((r["log"]["leg"] == 3) & (r["log"]["phase"] == PHASE_FLIGHT)).any()) for r in rs[v])
@@ -602,6 +629,16 @@ class ClimbDescent(Experiment):
         e_climb_why = (better if not err["e"]["climb"] > PAPER["climb_E"] else
                        e_lost if reached["e"] < n else
                        "the model's E-tailsitter tracks the climb worse than the flight test: " + e_weak)
+        sat_faces = [f for f, v in faces.items() if v["e_descent_saturation"] > 0]
+        faces_why = ("" if not sat_faces else
+                     " By the face of the wing the wind meets (the paper does not give its heading): "
+                     + ", ".join(f"{f} {faces[f]['e_completed']}/{n} completed"
+                                 + ("" if faces[f]["e_descent_saturation"] > 0 else " (no elevon saturation)")
+                                 for f in faces)
+                     + "; where the model's E-tailsitter saturates its elevons in the descent it loses control "
+                     + ("on every seed" if all(faces[f]["e_completed"] == 0 for f in sat_faces) else
+                        "on " + ", ".join(f"{n - faces[f]['e_completed']}/{n} ({f})" for f in sat_faces))
+                     + ", where the paper's drifted and recovered.")
         rows = [
             number_row(self.name, "TRE mean position error, climb", PAPER["climb_TRE"], err["tre"]["climb"], "m",
                        better),
@@ -625,25 +662,86 @@ class ClimbDescent(Experiment):
                       "the TRE also saturates an elevon in descent." if desc_sat["tre"] > 0
                       else ("the E-tailsitter does not saturate its elevons in descent." if reached["e"]
                             else "no E-tailsitter flight reached the descent: " + e_lost)),
-            claim_row(self.name, "E's elevon saturation in descent is downward", "downward",
-                      "none" if desc_down["e"] is None else
-                      f"{100 * desc_down['e']:.0f} % of the saturated steps downward",
-                      desc_down["e"] is not None and desc_down["e"] > 0.5, sat_dir_why,
-                      desc_down["e"] if desc_down["e"] is not None else 0.0),
+            self._direction_row(faces, sat_dir_why),
             claim_row(self.name, "E completes the climb and descent", "yes (2.7 m off the path)",
                       f"{done['e']}/{n} seeds", done["e"] == n,
-                      (e_lost if reached["e"] < n or e_margin is None else e_margin + "."), done["e"] / n),
+                      (e_lost if reached["e"] < n or e_margin is None else e_margin + ".") + faces_why,
+                      done["e"] / n),
             claim_row(self.name, "TRE completes the climb and descent", "yes", f"{done['tre']}/{n} seeds",
                       done["tre"] == n, "the TRE failed on some seeds.", done["tre"] / n),
+            Row(self.name, "E by the face the wind meets: completed, descent saturation, descent error",
+                "face not given",
+                "; ".join(f"{face} {f['e_completed']}/{n}, {100 * f['e_descent_saturation']:.0f} %, "
+                          f"{f['e_descent_error_m']:.2f} m" for face, f in faces.items()),
+                INFO),
         ]
-        figs = [self._plot(rs, out)]
+        figs = [self._plot(rs, out), self._plot_faces(by_face, out)]
         data = {"error_m": err, "descent_elevon_saturation": desc_sat, "completed": done, "seeds": self.seeds(),
                 "e_elevon_travel_used": {"climb": _mean(travel[1]), "hover_at_top": _mean(travel[2])},
                 "e_mean_elevon_deg": {"climb": _mean(mean_elevon[1]), "hover_at_top": _mean(mean_elevon[2]),
                                       "descent": _mean(mean_elevon[3])},
                 "descent_elevon_saturation_downward_share": desc_down,
+                "by_face": faces,
                 "e_descent_thrust_over_hover": _mean(thrust_drop)}
         return rows, figs, data
+
+    def _plot_faces(self, by_face, out):
+        plt = _mpl()
+        fig, axes = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True)
+        colors = {"belly": "tab:red", "back": "tab:blue", "span": "tab:green"}
+        for face, per in by_face.items():
+            log = per["e"][0]["log"]
+            fly = log["phase"] == PHASE_FLIGHT
+            t = np.where(fly, log["t"], np.nan)
+            label = f"{face} into the wind" if face != "span" else "wind along the span"
+            if not per["e"][0]["summary"]["success"]:
+                label += f" ({per['e'][0]['summary']['failure']})"
+            axes[0].plot(t, np.hypot(log["p_N"], log["p_E"]), color=colors[face], label=label)
+            axes[1].plot(t, np.degrees(0.5 * (log["act_elevon_L"] + log["act_elevon_R"])), color=colors[face],
+                         label=label)
+        log = by_face["belly"]["e"][0]["log"]
+        for ax in axes:
+            for a, b in _spans(log["leg"] == 3, log["t"]):
+                ax.axvspan(a, b, color="#fff3e0", lw=0)
+            ax.grid(True, alpha=0.3)
+        for lim in (-63, 63):
+            axes[1].axhline(lim, color="k", ls=":", lw=0.8)
+        axes[0].set_ylabel("horizontal distance\nfrom the path [m]")
+        axes[0].set_title(f"E-tailsitter, climb and descent in the north_4 wind by the face it meets "
+                          f"(seed {self.seeds()[0]})")
+        axes[0].legend(fontsize=8, loc="upper left")
+        axes[1].set_ylabel("mean elevon [deg]\n(+ trailing edge up; limits dotted)")
+        axes[1].set_ylim(-70, 70)
+        axes[1].set_xlabel("time [s]  (orange: the descent leg of the belly flight)")
+        fig.tight_layout()
+        fig.savefig(out / "climb_descent_faces.png", dpi=110)
+        plt.close(fig)
+        return ("climb_descent_faces.png", "E-tailsitter climb and descent by the face of the upright wing the "
+                                           "wind meets (the paper does not give its heading): distance from the "
+                                           "vertical path and mean elevon; the elevon trim changes sign with the "
+                                           "face.")
+
+    def _direction_row(self, faces, why):
+        """The paper's E saturated its elevons downward in the descent. The direction is set by the face
+        of the upright wing the wind meets (the wing has no camber: the wind's moment changes sign with
+        the face), which the paper does not give: agrees when the headline flight (belly into the wind)
+        saturates downward, undetermined when only the back-into-the-wind flight does, differs when
+        neither does."""
+        metric, paper = "E's elevon saturation in descent is downward", "downward"
+        share = {f: faces[f]["e_descent_saturation_downward_share"] for f in ("belly", "back")}
+        txt = {f: ("no saturation" if share[f] is None else f"{100 * share[f]:.0f} % downward") for f in share}
+        ours = f"belly into the wind: {txt['belly']}; back into the wind: {txt['back']}"
+        down = {f: share[f] is not None and share[f] > 0.5 for f in share}
+        value = share["belly"] if share["belly"] is not None else 0.0
+        if down["belly"]:
+            return Row(self.name, metric, paper, ours, AGREES, "", None, value)
+        if down["back"]:
+            return Row(self.name, metric, paper, ours, UNDETERMINED,
+                       "the direction follows the face of the upright wing the wind meets, which the paper does "
+                       "not give: with the belly into the north_4 wind the model's E-tailsitter saturates its "
+                       "elevons upward (trailing edge up), with the back into it downward, as the paper's; the "
+                       "paper's observation is what the model gives with the back into the wind.", None, value)
+        return Row(self.name, metric, paper, ours, DIFFERS, why, None, value)
 
     def _plot(self, rs, out):
         plt = _mpl()
@@ -1075,7 +1173,7 @@ def run(names, out, quick=False, params=None, jobs=1, log=print):
         metrics[e.name] = {"title": e.title, "paper_ref": e.paper_ref, "description": e.description,
                            "rows": [r.__dict__ for r in rows], "figures": [f for f, _ in figs],
                            "data": data, "analysis_time_s": time.monotonic() - t0}
-    counts = {v: sum(r.verdict == v for r in all_rows) for v in (AGREES, QUALITATIVE, DIFFERS, INFO)}
+    counts = {v: sum(r.verdict == v for r in all_rows) for v in VERDICTS}
     meta = {"quick": quick, "experiments": names, "flights": len(set(flights)), "jobs": jobs,
             "params": str(params) if params else None, "factor_band": FACTOR_BAND, "verdict_counts": counts,
             "wall_time_s": time.monotonic() - t_start}
@@ -1099,11 +1197,14 @@ def _report(sections, rows, meta):
            f"{meta['wall_time_s']:.0f} s. Verdicts are computed from the numbers: a claim row agrees when the "
            f"paper's qualitative statement holds in our runs; a number row agrees when ours is within a factor "
            f"of {meta['factor_band']:g} of the paper's ('qualitative only' outside it). "
-           f"Totals: {c[AGREES]} agree, {c[QUALITATIVE]} qualitative only, {c[DIFFERS]} differ, {c[INFO]} info.",
+           f"A claim row is 'undetermined' when its truth hangs on a condition the paper does not report "
+           f"(the row gives each case). "
+           f"Totals: {c[AGREES]} agree, {c[QUALITATIVE]} qualitative only, {c[DIFFERS]} differ, "
+           f"{c[UNDETERMINED]} undetermined, {c[INFO]} info.",
            "", "## Summary table", "", _fmt_table(rows), ""]
-    mism = [r for r in rows if r.verdict in (QUALITATIVE, DIFFERS)]
+    mism = [r for r in rows if r.verdict in (QUALITATIVE, DIFFERS, UNDETERMINED)]
     if mism:
-        out += ["## Where we do not reproduce the paper", ""]
+        out += ["## Rows that do not agree, and why", ""]
         for r in mism:
             out.append(f"- **{r.experiment} / {r.metric}** ({r.verdict}): paper {r.paper}, ours {r.ours}; {r.note}")
         out.append("")
@@ -1148,7 +1249,7 @@ def cmd_reproduce(args):
         rows, meta = run(names, out, args.quick, args.params, args.jobs, log=lambda s: print(s, flush=True))
     c = meta["verdict_counts"]
     print(f"{len(rows)} rows: {c[AGREES]} agree, {c[QUALITATIVE]} qualitative only, {c[DIFFERS]} differ, "
-          f"{c[INFO]} info ({meta['wall_time_s']:.0f} s)")
+          f"{c[UNDETERMINED]} undetermined, {c[INFO]} info ({meta['wall_time_s']:.0f} s)")
     print(f"report: {args.out}/report.md, metrics: {args.out}/metrics.json")
     return 0
 

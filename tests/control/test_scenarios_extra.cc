@@ -1,6 +1,7 @@
 // The scenarios added for `tiltsitter reproduce` (pivot_gusts, e_takeoff,
-// e_takeoff_crosswind, transitions, roll_zigzag) and the summary metrics
-// they need (transition windows, forward-flight roll tracking, upright start).
+// e_takeoff_crosswind, transitions, roll_zigzag, climb_descent_back / _span) and
+// the summary metrics they need (transition windows, forward-flight roll
+// tracking, upright start).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -23,7 +24,8 @@ FlightResult FlyExtra(const std::string& scenario, const std::string& variant, c
 }
 
 TEST(ScenariosExtra, ListedAndBuildable) {
-  for (const char* n : {"pivot_gusts", "e_takeoff", "e_takeoff_crosswind", "transitions", "roll_zigzag"}) {
+  for (const char* n : {"pivot_gusts", "e_takeoff", "e_takeoff_crosswind", "transitions", "roll_zigzag",
+                        "climb_descent_back", "climb_descent_span"}) {
     bool listed = false;
     for (const auto& [name, desc] : ScenarioList()) listed = listed || name == n;
     EXPECT_TRUE(listed) << n;
@@ -145,6 +147,43 @@ TEST(ScenariosExtra, SameSeedSameSummary) {
     EXPECT_EQ(a.summary.transitions[i].tilt_share, b.summary.transitions[i].tilt_share);
   }
   EXPECT_EQ(a.summary.roll_error_mean, b.summary.roll_error_mean);
+}
+
+// Mean elevon deflection (positive trailing edge up) over the climb leg, in flight.
+double MeanClimbElevon(const FlightResult& r) {
+  const FlightLog& L = r.log;
+  const int leg = L.column("leg"), phase = L.column("phase");
+  const int el = L.column("act_elevon_L"), er = L.column("act_elevon_R");
+  double sum = 0;
+  int n = 0;
+  for (size_t i = 0; i < L.rows(); ++i) {
+    if (L.columns[leg][i] != 1 || L.columns[phase][i] != static_cast<double>(Phase::kFlight)) continue;
+    sum += 0.5 * (L.columns[el][i] + L.columns[er][i]);
+    ++n;
+  }
+  EXPECT_GT(n, 100);
+  return n ? sum / n : 0.0;
+}
+
+// The wing has no camber, so the wind's pitching moment on the upright wing changes sign
+// with the face it meets: the elevon-only aircraft trims against it with up-elevon when the
+// belly faces the north_4 wind and with as much down-elevon when the back does; along the
+// span the wing meets the wind edge-on and needs almost none.
+TEST(ScenariosExtra, ClimbDescentHeadingsMirrorTheElevonTrim) {
+  SimConfig c;
+  c.controller.variant = "e";
+  c.wind = WindPreset("north_4");
+  FlightOptions opt;
+  opt.log_rate = 50;
+  const double belly = MeanClimbElevon(RunFlight(c, MakeScenario("climb_descent"), 1, opt));
+  const double back = MeanClimbElevon(RunFlight(c, MakeScenario("climb_descent_back"), 1, opt));
+  const double span = MeanClimbElevon(RunFlight(c, MakeScenario("climb_descent_span"), 1, opt));
+  EXPECT_GT(belly, 10.0 * kDegToRad);
+  EXPECT_LT(back, -10.0 * kDegToRad);
+  EXPECT_NEAR(belly + back, 0.0, 0.15 * belly);
+  EXPECT_LT(std::abs(span), 0.2 * belly);
+  EXPECT_DOUBLE_EQ(MakeScenario("climb_descent_back").start_yaw, kPi);
+  EXPECT_DOUBLE_EQ(MakeScenario("climb_descent_span").start_yaw, 0.5 * kPi);
 }
 
 }  // namespace

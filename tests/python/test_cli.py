@@ -79,6 +79,10 @@ def test_scenarios_lists_the_builtins():
     assert r.returncode == 0
     for name in ("mission", "pivot_takeoff", "hover", "climb_descent", "sharp_turn"):
         assert name in r.stdout
+    # one line per scenario, the descriptions in one column whatever the name's length
+    lines = r.stdout.splitlines()
+    starts = {len(line) - len(line.lstrip()[len(line.split()[0]):].lstrip()) for line in lines}
+    assert len(lines) >= 10 and len(starts) == 1, lines
 
 
 @pytest.mark.parametrize("args, needle", [

@@ -41,9 +41,9 @@ def test_report_structure(quick):
             assert (out / f).stat().st_size > 20000, f
             assert f"]({f})" in report  # embedded
         for r in exp["rows"]:
-            assert r["verdict"] in (rp.AGREES, rp.QUALITATIVE, rp.DIFFERS, rp.INFO)
+            assert r["verdict"] in rp.VERDICTS
             assert f"| {r['metric']} | {r['paper']} | {r['ours']} | {r['verdict']} |" in report
-            if r["verdict"] in (rp.QUALITATIVE, rp.DIFFERS):
+            if r["verdict"] in (rp.QUALITATIVE, rp.DIFFERS, rp.UNDETERMINED):
                 assert r["note"] and r["note"] in report  # a sentence on each mismatch
 
 
@@ -70,6 +70,19 @@ def test_verdict_rules():
     assert bad.verdict == rp.DIFFERS and bad.note == "why"
 
 
+@pytest.mark.parametrize("belly, back, verdict", [
+    (0.9, 0.1, rp.AGREES),          # the headline flight saturates downward
+    (0.1, 0.9, rp.UNDETERMINED),    # only the other face does: hangs on the unreported heading
+    (0.1, 0.2, rp.DIFFERS),         # neither face gives the paper's direction
+    (None, None, rp.DIFFERS),       # no saturation at all
+])
+def test_descent_saturation_direction_verdict(belly, back, verdict):
+    faces = {f: {"e_descent_saturation_downward_share": v} for f, v in (("belly", belly), ("back", back))}
+    row = rp.ClimbDescent(quick=True)._direction_row(faces, "why")
+    assert row.verdict == verdict
+    assert bool(row.note) == (verdict != rp.AGREES)
+
+
 def test_climb_descent_qualitative(quick):
     _, _, m = quick
     d = m["experiments"]["climb_descent"]["data"]
@@ -78,6 +91,14 @@ def test_climb_descent_qualitative(quick):
     assert d["descent_elevon_saturation"]["tre"] == 0.0                  # TRE does not
     rows = rows_of(m, "climb_descent")
     assert rows["descent: TRE tracks better than E"]["verdict"] == rp.AGREES
+    # The wing has no camber: the E's descent saturation changes direction with the face of the wing
+    # the wind meets (upward with the belly into it, downward with the back), and the wind along the
+    # span does not saturate it; the TRE does not saturate an elevon with any face.
+    f = d["by_face"]
+    assert f["belly"]["e_descent_saturation_downward_share"] < 0.5
+    assert f["back"]["e_descent_saturation_downward_share"] > 0.5
+    assert f["span"]["e_descent_saturation"] < f["belly"]["e_descent_saturation"]
+    assert all(v["tre_descent_saturation"] == 0.0 for v in f.values())
 
 
 def test_sharp_turn_qualitative(quick):

@@ -40,7 +40,9 @@ std::vector<std::pair<std::string, std::string>> ScenarioList() {
                   "back-transition, descent, pivot landing"},
       {"pivot_takeoff", "pivot take-off from lying flat, then a short hover"},
       {"hover", "hover hold at 10 m for 20 s"},
-      {"climb_descent", "8 m climb and descent at 1 m/s (paper Fig. 12), north_4 wind"},
+      {"climb_descent", "8 m climb and descent at 1 m/s (paper Fig. 12), north_4 wind on the belly"},
+      {"climb_descent_back", "as climb_descent with the back (upper surface) into the wind"},
+      {"climb_descent_span", "as climb_descent with the wind along the span"},
       {"sharp_turn", "'stop and go' turn with a 12.3 deg apex angle (paper Fig. 13)"},
       {"pivot_gusts", "pivot take-off facing the paper_outdoor wind (leading edge to the west), then a short hover"},
       {"e_takeoff", "E-tailsitter take-off: standing upright on the tail, belly into the paper_outdoor wind, "
@@ -80,7 +82,10 @@ Scenario MakeScenario(const std::string& name) {
     s.start_W = Eigen::Vector3d(0, 0, -10);
     s.max_time = 25;
     s.plan.legs = {MakeLeg(K::kHover, "hover", 0, 0, -10, 20.0)};
-  } else if (name == "climb_descent") {
+  } else if (name == "climb_descent" || name == "climb_descent_back" || name == "climb_descent_span") {
+    // Upright at yaw 0 the belly (x_B) faces north, into the north_4 wind; at 180 deg the back
+    // does, at 90 deg the wind blows along the span (the paper does not give its heading).
+    s.start_yaw = name == "climb_descent" ? 0.0 : name == "climb_descent_back" ? kPi : 0.5 * kPi;
     s.start_W = Eigen::Vector3d(0, 0, -3);
     s.default_wind = "north_4";
     s.max_time = 60;
