@@ -939,15 +939,38 @@ class Transition(Experiment):
                     m = (log["t"] >= w["t_start_s"]) & (log["t"] <= w["t_end_s"])
                     if m.any():
                         peak.append(float(np.degrees(log["pitch"][m].max())))
-            why = (f"in the stop after the cruise the elevon-only aircraft holds its elevons on the limit "
-                   f"({100 * _mean([t['saturation_elevon'] for r in rs[v] for t in r['summary']['transitions'] if t['direction'] == F]):.0f} % "
-                   f"of the attempt's steps) but pitches up only to {_mean(peak):.0f} deg (mean over seeds), "
-                   "then loses control and hits the ground; its forward -> hover rows come from that attempt. "
-                   "The paper's E-tailsitter also fails the sharp stop-and-go turn; it reports an E back-"
-                   "transition from another flight." if v == "e" else "the TRE failed a transition.")
-            rows.append(claim_row(self.name, f"{v.upper()} completes both transitions", "yes",
-                                  f"{n_ok}/{len(rs[v])} flights" + (f" ({'; '.join(bad)})" if bad else ""),
-                                  not bad and n_ok == len(rs[v]), why))
+            if v == "tre":  # the paper: the TRE "completes a sharp stop and go ... with smooth transitions"
+                rows.append(claim_row(self.name, "TRE completes both transitions", "yes",
+                                      f"{n_ok}/{len(rs[v])} flights" + (f" ({'; '.join(bad)})" if bad else ""),
+                                      not bad and n_ok == len(rs[v]), "the TRE failed a transition."))
+                continue
+            # The E: the paper's transition numbers come from its stop-and-go flight (Fig. 13: "transition
+            # and sharp turn process for the TRE-tailsitter and the E-tailsitter"), which the E "fails due
+            # to elevon saturation". It flew the hover -> forward transition of that flight; whether its
+            # forward -> hover transition completed before the failure the paper does not say.
+            h_done = cnt[("e", H)] > 0 and not cut[("e", H)]
+            rows.append(claim_row(self.name, "E completes hover -> forward", "yes (its stop-and-go flight)",
+                                  "completed" if h_done else
+                                  ("not completed" if cnt[("e", H)] else "not attempted"),
+                                  h_done, "the model's E-tailsitter does not complete the transition to "
+                                          "forward flight."))
+            f_sat = _mean([t["saturation_elevon"] for r in rs[v] for t in r["summary"]["transitions"]
+                           if t["direction"] == F])
+            f_done = cnt[("e", F)] > 0 and not cut[("e", F)]
+            f_txt = ("completed" if f_done else
+                     "not attempted" if cnt[("e", F)] == 0 else
+                     f"not completed, elevons on the limit {100 * f_sat:.0f} % of the attempt, pitch up to "
+                     f"{_mean(peak):.0f} deg")
+            f_why = ("the paper does not say whether the E-tailsitter's forward -> hover transition completed: "
+                     "it quotes the E's effectiveness in that transition from its stop-and-go flight, which "
+                     "the E fails due to elevon saturation. The model's E-tailsitter holds its elevons on the "
+                     f"limit in the stop after the cruise but pitches up only to {_mean(peak):.0f} deg (mean "
+                     "over seeds), then loses control and hits the ground (its forward -> hover rows come "
+                     "from that attempt): that is the paper's outcome if the paper's E failed in the stop, "
+                     "and differs from it if it failed later.")
+            rows.append(Row(self.name, "E completes forward -> hover",
+                            "not stated (fails the stop and go with elevon saturation)", f_txt,
+                            UNDETERMINED, f_why, None, 1.0 if f_done else 0.0))
         for src in ("plant", "model"):
             tag = "" if src == "plant" else " [controller model]"
             for (v, d, act, pk) in (("tre", H, "tilt", "h2f_tilt_TRE"), ("e", H, "elevon", "h2f_elevon_E"),

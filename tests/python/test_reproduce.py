@@ -8,7 +8,7 @@ import pytest
 
 from tiltsitter import reproduce as rp
 
-QUICK = ("pivot", "climb_descent", "sharp_turn")
+QUICK = ("pivot", "climb_descent", "sharp_turn", "transition")
 
 
 def run(*args):
@@ -99,6 +99,18 @@ def test_climb_descent_qualitative(quick):
     assert f["back"]["e_descent_saturation_downward_share"] > 0.5
     assert f["span"]["e_descent_saturation"] < f["belly"]["e_descent_saturation"]
     assert all(v["tre_descent_saturation"] == 0.0 for v in f.values())
+
+
+def test_transition_rows_say_what_the_paper_says(quick):
+    _, _, m = quick
+    rows = rows_of(m, "transition")
+    assert rows["TRE completes both transitions"]["verdict"] == rp.AGREES
+    assert rows["E completes hover -> forward"]["verdict"] == rp.AGREES
+    # the paper quotes the E's back-transition from the stop-and-go flight it fails: whether that
+    # transition completed it does not say, so the row cannot agree or differ
+    back = rows["E completes forward -> hover"]
+    assert back["verdict"] == rp.UNDETERMINED and "does not say" in back["note"]
+    assert "E completes both transitions" not in rows
 
 
 def test_sharp_turn_qualitative(quick):
