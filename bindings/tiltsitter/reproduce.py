@@ -849,24 +849,31 @@ class SharpTurn(Experiment):
 class Transition(Experiment):
     name = "transition"
     title = "Pitch control effectiveness during the transitions"
-    paper_ref = "Sec. VI (text)"
+    paper_ref = "Sec. VI (text), Fig. 13"
     description = (
-        "Scenario transitions (hover -> 250 m straight line at cruise -> stop -> hover) in calm air, TRE and E. "
-        "A transition is the in-flight window in which the true pitch crosses from above -20 deg to below "
+        "The paper quotes these numbers from its stop-and-go flights (Fig. 13: the transition and sharp turn "
+        "process of the TRE and the E), so the rows use the sharp_turn flights in paper_outdoor, TRE and E "
+        "(the same flights as the sharp-turn experiment: hover -> forward, stop at the apex, forward again, "
+        "stop). A transition is the in-flight window in which the true pitch crosses from above -20 deg to below "
         "-70 deg (hover -> forward) or back. The pitch effectiveness of a pair is |dq_dot/du_L + dq_dot/du_R|, "
         "the pitch acceleration per rad of a symmetric deflection of both tilts (or both elevons), "
         "(rad/s^2)/rad, averaged over the window's 500 Hz control steps. 'plant' is identified by central "
         "differences of the force model at the instantaneous air-relative state and actuator state with the "
         "plant inertia; 'model' is the controller's own G (what the WLS allocator used). The share of a pair "
         "is sum_t |G_qL u_L + G_qR u_R| over the window divided by the same sum over both pairs (plant G, "
-        "actuator state): the part of the pitch acceleration each pair carries. Calm air because the "
-        "E-tailsitter cannot hold the hover in the paper_outdoor gusts in this model.")
+        "actuator state): the part of the pitch acceleration each pair carries. A cross-check row gives the "
+        "same numbers from the transitions scenario (hover -> 250 m straight line at cruise -> stop -> hover, "
+        "calm air).")
+
+    SOURCE = ("sharp_turn", "paper_outdoor")   # the paper's flights
+    CHECK = ("transitions", "calm")            # cross-check
 
     def seeds(self):
         return [1] if self.quick else [1, 2, 3]
 
     def flights(self):
-        return [Flight("transitions", v, "calm", s) for v in ("tre", "e") for s in self.seeds()]
+        return [Flight(sc, v, w, s) for sc, w in (self.SOURCE, self.CHECK) for v in ("tre", "e")
+                for s in self.seeds()]
 
     @staticmethod
     def collect(rs, direction, key):
@@ -882,7 +889,25 @@ class Transition(Experiment):
         return _mean([t[key] for t in use]), len(use), bool(use) and not done
 
     def analyse(self, results, out, params):
-        rs = {v: [results[Flight("transitions", v, "calm", s).key] for s in self.seeds()] for v in ("tre", "e")}
+        def flown(sc, w):
+            return {v: [results[Flight(sc, v, w, s).key] for s in self.seeds()] for v in ("tre", "e")}
+        rows, figs, data, _ = self._rows(flown(*self.SOURCE), out, params)
+        check_rows, _, check_data, g = self._rows(flown(*self.CHECK), None, params)
+        H, F = "hover_to_forward", "forward_to_hover"
+        by = {r.metric: r for r in check_rows}
+
+        def ours(metric):
+            return by[metric].ours if metric in by else "-"
+        rows.append(Row(self.name, "cross-check: the transitions scenario (calm, straight line)", "-",
+                        f"TRE tilt h->f {g[('tre', H, 'plant_tilt_eff')]:.1f}, f->h {g[('tre', F, 'plant_tilt_eff')]:.1f}; "
+                        f"E elevon h->f {g[('e', H, 'plant_elevon_eff')]:.1f}, f->h {g[('e', F, 'plant_elevon_eff')]:.1f}; "
+                        f"f->h TRE tilt / E elevon {ours('forward to hover: TRE tilt more effective than E elevons')}; "
+                        f"h->f tilt share {ours('hover -> forward: TRE relies predominantly on tilt')}; "
+                        f"E f->h {ours('E completes forward -> hover')}", INFO))
+        data["cross_check_transitions_calm"] = check_data
+        return rows, figs, data
+
+    def _rows(self, rs, out, params):
         H, F = "hover_to_forward", "forward_to_hover"
         val = {}
         for v in rs:
@@ -964,7 +989,7 @@ class Transition(Experiment):
             f_why = ("the paper does not say whether the E-tailsitter's forward -> hover transition completed: "
                      "it quotes the E's effectiveness in that transition from its stop-and-go flight, which "
                      "the E fails due to elevon saturation. The model's E-tailsitter holds its elevons on the "
-                     f"limit in the stop after the cruise but pitches up only to {_mean(peak):.0f} deg (mean "
+                     f"limit in the stop but pitches up only to {_mean(peak):.0f} deg (mean "
                      "over seeds), then loses control and hits the ground (its forward -> hover rows come "
                      "from that attempt): that is the paper's outcome if the paper's E failed in the stop, "
                      "and differs from it if it failed later.")
@@ -1011,11 +1036,11 @@ class Transition(Experiment):
                                   f"airspeed with {thrust[('tre', F)]:.2f} x the weight of thrust (low thrust: little "
                                   "tilt moment, fast flow: strong elevons); the paper does not give the flight "
                                   "condition of its back-transition."))
-        figs = [self._plot(rs, g, out)]
+        figs = [self._plot(rs, g, out)] if out is not None else []
         data = {f"{v}/{d}/{k}": x for (v, d, k), x in g.items()}
         data.update({f"{v}/{d}/thrust_over_weight": x for (v, d), x in thrust.items()})
         data["transitions"] = {v: [r["summary"]["transitions"] for r in rs[v]] for v in rs}
-        return rows, figs, data
+        return rows, figs, data, g
 
     def _plot(self, rs, g, out):
         plt = _mpl()
