@@ -53,6 +53,9 @@ PYBIND11_MODULE(_core, m) {
 
   py::class_<SimConfig>(m, "SimConfig", "Airframe, sensors, simulation and wind parameters (embedded defaults)")
       .def(py::init<>())
+      .def("copy", [](const SimConfig& c) { return SimConfig(c); }, "An independent copy.")
+      .def("__copy__", [](const SimConfig& c) { return SimConfig(c); })
+      .def("__deepcopy__", [](const SimConfig& c, py::dict) { return SimConfig(c); }, py::arg("memo"))
       .def("load_file", [](SimConfig& c, const std::string& path) { LoadTomlFile(path, c); }, py::arg("path"),
            "Override fields from a TOML file (partial). Raises ConfigError naming file, key, value, rule.")
       .def("load_string", [](SimConfig& c, const std::string& text, const std::string& origin) { LoadToml(text, origin, c); },

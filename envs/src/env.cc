@@ -70,6 +70,8 @@ void Env::Reset(float* obs) {
   Rng task_rng(episode_seed, kTaskStream);
   const InitialCondition ic = task_->Reset(task_rng, sim_->config().airframe);
   sim_->Reset(episode_seed, ic);
+  p_start_W_ = ic.body.p_W;
+  v_start_W_ = ic.body.v_W;
   mode_->Reset(*sim_, *task_);
   if (!mode_->ActionFromActuators(sim_->actuator_state(), *sim_, prev_action_.data())) {
     std::fill(prev_action_.begin(), prev_action_.end(), 0.0f);
@@ -141,6 +143,8 @@ void Env::FillInfo() {
   info_.mass = sim_->config().airframe.mass.mass;
 }
 
-void Env::Observe(float* obs) { BuildObservation(*sim_, *task_, source_, prev_action_.data(), act_dim_, obs); }
+void Env::Observe(float* obs) {
+  BuildObservation(*sim_, *task_, source_, prev_action_.data(), act_dim_, p_start_W_, v_start_W_, obs);
+}
 
 }  // namespace tiltsitter::envs

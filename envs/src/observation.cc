@@ -11,14 +11,14 @@ void NormaliseActuators(const ActuatorVector& u, const ActuatorVector& lo, const
 }
 
 void BuildObservation(const Simulator& sim, const Task& task, ObservationSource source, const float* prev_action,
-                      int action_dim, float* out) {
+                      int action_dim, const Vector3d& p_start_W, const Vector3d& v_start_W, float* out) {
   const BodyState& s = sim.state();
   const Measurements& m = sim.measurements();
   const bool sensed = source == ObservationSource::kSensors;
   const Quaterniond& q = sensed ? m.q_WB_est : s.q_WB;
   const Vector3d& w_B = sensed ? m.gyro_B : s.w_B;
-  const Vector3d& v_W = sensed ? m.gps_v_W : s.v_W;
-  const Vector3d& p_W = sensed ? m.gps_p_W : s.p_W;
+  const Vector3d& v_W = !sensed ? s.v_W : m.gps_valid ? m.gps_v_W : v_start_W;
+  const Vector3d& p_W = !sensed ? s.p_W : m.gps_valid ? m.gps_p_W : p_start_W;
   const double airspeed = sensed ? (m.airspeed_valid ? m.airspeed : 0.0) : -sim.v_air_B().z();
 
   const Eigen::Matrix3d R_WB = q.normalized().toRotationMatrix();

@@ -145,12 +145,38 @@ TEST(Aero, InducedVelocityInDescentIsTheSmallestGlauertRoot) {
         const double axial = xa >= -2.0
                                  ? vh * (1.0 - 1.125 * xa - 1.372 * xa * xa - 1.718 * xa * xa * xa - 0.655 * xa * xa * xa * xa)
                                  : vh * (-xa / 2 - std::sqrt(xa * xa / 4 - 1));
-        const double w = std::exp(-xe * xe);
+        const double w = std::exp(-xe * xe) * std::min(1.0, -xa / kVortexRingFade);
         const double vi = InducedVelocity(T, rho, A, v_ax, v_edge);
         ASSERT_TRUE(std::isfinite(vi));
         EXPECT_NEAR(vi, w * axial + (1 - w) * root, 1e-9 * vh) << "T " << T << " v_ax/vh " << xa << " v_edge/vh " << xe;
         EXPECT_LE(vi, std::max(axial, vh + std::abs(v_ax)) + 1e-12);
       }
+    }
+  }
+}
+
+// Continuity at v_ax = 0: with edgewise flow the climb branch is Glauert's root, and the
+// descent branch must meet it there (the vortex-ring fit's weight fades in over
+// kVortexRingFade vh of descent). Before the fade it jumped by up to 10 % of v_i (9.1 % at
+// 3 N with 8 m/s edgewise), which hovering in wind crosses all the time. Also: the change
+// over the fade band is no larger than the fit's own change there in axial descent.
+TEST(Aero, InducedVelocityIsContinuousAtZeroAxialInflow) {
+  const double rho = 1.225, A = 0.0127;
+  for (double T : {0.5, 2.4, 6.0}) {
+    const double vh = std::sqrt(T / (2 * rho * A));
+    for (double xe : {0.0, 0.1, 0.5, 0.9, 1.5, 3.0}) {
+      const double v_edge = xe * vh, eps = 1e-9 * vh;
+      const double up = InducedVelocity(T, rho, A, eps, v_edge);
+      const double down = InducedVelocity(T, rho, A, -eps, v_edge);
+      EXPECT_NEAR(up, down, 1e-6 * vh) << "T " << T << " v_edge/vh " << xe;
+      // Monotone-free but bounded variation across the band: sample it finely.
+      double prev = InducedVelocity(T, rho, A, 0.0, v_edge), max_step = 0;
+      for (int i = 1; i <= 1000; ++i) {
+        const double v = InducedVelocity(T, rho, A, -kVortexRingFade * vh * i / 1000.0, v_edge);
+        max_step = std::max(max_step, std::abs(v - prev));
+        prev = v;
+      }
+      EXPECT_LT(max_step, 2e-3 * vh) << "T " << T << " v_edge/vh " << xe;
     }
   }
 }

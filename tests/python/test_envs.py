@@ -248,6 +248,88 @@ def test_reset_mask_resets_only_the_masked_envs():
     assert info["t"][1] == 0 and info["t"][0] > 0
 
 
+def test_reset_mask_info_masks_mark_the_reset_rows():
+    venv = TiltsitterVectorEnv(num_envs=3, task="Hover")
+    _, info = venv.reset(seed=1)
+    assert info["_t"].all()
+    venv.step(np.zeros((3, 6), dtype=np.float32))
+    mask = np.array([False, True, False])
+    _, info = venv.reset(options={"reset_mask": mask})
+    assert np.array_equal(info["_t"], mask) and np.array_equal(info["_p_W"], mask)
+    _, _, _, _, info = venv.step(np.zeros((3, 6), dtype=np.float32))
+    assert info["_t"].all()
+
+
+def test_vector_env_must_be_reset_before_it_steps():
+    venv = TiltsitterVectorEnv(num_envs=2, task="Hover")
+    with pytest.raises(RuntimeError, match="reset"):
+        venv.step(np.zeros((2, 6), dtype=np.float32))
+    with pytest.raises(ValueError, match=r"env\(s\) \[0\] never reset"):
+        venv.reset(options={"reset_mask": np.array([False, True])})
+    venv.reset(options={"reset_mask": np.array([True, True])})  # a full mask is a full reset
+    venv.step(np.zeros((2, 6), dtype=np.float32))
+    venv.close()
+    with pytest.raises(RuntimeError, match="closed"):
+        venv.step(np.zeros((2, 6), dtype=np.float32))
+    with pytest.raises(RuntimeError, match="closed"):
+        venv.reset()
+    env = TiltsitterEnv("Hover")  # built directly, without gymnasium's order-enforcing wrapper
+    with pytest.raises(gym.error.ResetNeeded):
+        env.step(np.zeros(6, dtype=np.float32))
+
+
+def test_seeds_are_checked_and_numpy_ints_accepted():
+    venv = TiltsitterVectorEnv(num_envs=3, task="Hover")
+    a, _ = venv.reset(seed=np.int64(5))
+    a = a.copy()
+    b, _ = venv.reset(seed=5)
+    assert np.array_equal(a, b)
+    for bad in (-1, 2**64 - 2, 2**64):  # env i gets seed + i: 2^64 - 2 + 2 wraps
+        with pytest.raises(ValueError, match="seed"):
+            venv.reset(seed=bad)
+    venv.reset(seed=2**64 - 3)  # the largest that fits three envs
+    with pytest.raises(TypeError, match="seed"):
+        venv.reset(seed=True)
+    env = TiltsitterEnv("Hover")
+    o1, _ = env.reset(seed=np.uint64(7))
+    o2, _ = env.reset(seed=7)
+    assert np.array_equal(o1, o2)
+    for bad, err in ((-1, ValueError), (2**64, ValueError), (1.5, TypeError), (True, TypeError)):
+        with pytest.raises(err, match="seed"):
+            env.reset(seed=bad)
+    env.reset(seed=2**64 - 1)
+
+
+def test_a_config_passed_in_is_not_changed():
+    cfg = tiltsitter.SimConfig()
+    cfg.set_wind_preset("fan")
+    before = cfg.to_toml()
+    gym.make("tiltsitter/Hover-v0", config=cfg)  # wind="calm" by default: the env's copy gets it
+    assert cfg.to_toml() == before
+    env = gym.make("tiltsitter/Hover-v0", config=cfg, wind=None)  # keeps the config's wind
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.zeros(6, dtype=np.float32))
+    assert np.linalg.norm(info["wind_W"]) > 1.0  # the fan blows at every height
+
+
+@pytest.mark.parametrize("task", ["Hover", "Transition"])
+def test_sensors_observation_before_the_first_gps_fix_is_the_start(task):
+    state = gym.make(f"tiltsitter/{task}-v0")
+    sensed = gym.make(f"tiltsitter/{task}-v0", observation_source="sensors")
+    o_state, info = state.reset(seed=3)
+    o_sensed, _ = sensed.reset(seed=3)
+    # height (entry 18) and velocity (12..14) at the reset: the start, not the origin
+    assert o_sensed[18] == pytest.approx(o_state[18], abs=1e-6) and o_state[18] > 0.5
+    assert np.allclose(o_sensed[12:15], o_state[12:15], atol=1e-6)
+    heights = []
+    for _ in range(20):  # 0.2 s: the first fix (0.1 s latency) arrives inside
+        o_sensed, *_ = sensed.step(np.zeros(sensed.action_space.shape, dtype=np.float32))
+        o_state, *_ = state.step(np.zeros(state.action_space.shape, dtype=np.float32))
+        heights.append((o_sensed[18], o_state[18]))
+    h = np.array(heights) * 5.0  # the position scale, m
+    assert np.abs(h[:, 0] - h[:, 1]).max() < 1.0  # within GPS noise and latency of the truth throughout
+
+
 def test_invalid_actions_raise_clear_errors():
     env = gym.make("tiltsitter/Hover-v0")
     env.reset(seed=0)

@@ -50,7 +50,7 @@ def make_config(task: str, action_mode: str = "actuators", control_rate: float =
     if config is None:
         sim = _core.SimConfig()
     elif isinstance(config, _core.SimConfig):
-        sim = config
+        sim = config.copy()  # the env owns its plant: the caller's object stays as it was
     elif isinstance(config, (str, os.PathLike)):
         sim = _core.SimConfig()
         sim.load_file(os.fspath(config))

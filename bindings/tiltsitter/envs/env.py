@@ -57,7 +57,18 @@ class TiltsitterEnv(gym.Env):
         """s, duration of one env step."""
         return self._env.control_dt
 
+    @property
+    def controller_mass(self) -> float:
+        """kg, the controller's mass model (specific-thrust actions are for this mass)."""
+        return self._env.controller_mass
+
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        if seed is not None:
+            if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+                raise TypeError(f"seed = {seed!r}: must be None or an int")
+            seed = int(seed)
+            if not 0 <= seed < 2**64:
+                raise ValueError(f"seed = {seed}: must be in [0, 2^64)")
         super().reset(seed=seed)
         if options:
             raise ValueError(f"options {sorted(options)}: this env takes no reset options")
@@ -75,6 +86,8 @@ class TiltsitterEnv(gym.Env):
         return obs, self._info
 
     def step(self, action):
+        if self._info is None:
+            raise gym.error.ResetNeeded("call reset() before step()")
         obs, reward, terminated, truncated = self._env.step(action)
         self._info = self._env.info()
         if self.render_mode is not None:

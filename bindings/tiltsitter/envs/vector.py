@@ -67,9 +67,10 @@ class TiltsitterVectorEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self._views = [self._venv.buffers(0), self._venv.buffers(1)]
-        mask = np.ones(self.num_envs, dtype=bool)
-        self._masks = {"_" + k: mask for k in INFO_KEYS}
+        self._all = np.ones(self.num_envs, dtype=bool)
+        self._masks = {"_" + k: self._all for k in INFO_KEYS}
         self._seeded = False
+        self._was_reset = np.zeros(self.num_envs, dtype=bool)  # envs reset at least once
 
     @property
     def control_dt(self) -> float:
@@ -86,9 +87,21 @@ class TiltsitterVectorEnv(VectorEnv):
                     info)
         return v["obs"], v["reward"], v["terminated"], v["truncated"], info
 
+    def _check_open(self):
+        if self._venv is None:
+            raise RuntimeError("the vector env is closed")
+
     def reset(self, *, seed=None, options=None):
-        """seed: None, an int (env i gets seed + i) or a sequence of num_envs ints."""
-        super().reset(seed=seed if isinstance(seed, (int, np.integer)) or seed is None else None)
+        """seed: None, an int (env i gets seed + i) or a sequence of num_envs ints, all in [0, 2^64)."""
+        self._check_open()
+        if isinstance(seed, bool):
+            raise TypeError(f"seed = {seed!r}: must be None, an int or a sequence of ints")
+        if isinstance(seed, np.integer):
+            seed = int(seed)
+        if isinstance(seed, int) and not isinstance(seed, bool) and not 0 <= seed <= 2**64 - self.num_envs:
+            raise ValueError(f"seed = {seed}: must be in [0, 2^64 - num_envs] (env i gets seed + i; "
+                             f"num_envs = {self.num_envs})")
+        super().reset(seed=seed if isinstance(seed, int) or seed is None else None)
         options = dict(options or {})
         mask = options.pop("reset_mask", None)
         if options:
@@ -98,14 +111,16 @@ class TiltsitterVectorEnv(VectorEnv):
             if mask.dtype != np.bool_ or mask.shape != (self.num_envs,):
                 raise ValueError(f"reset_mask must be a bool array of shape ({self.num_envs},); "
                                  f"got {mask.dtype} {mask.shape}")
+            never = np.flatnonzero(~mask & ~self._was_reset)
+            if never.size:
+                raise ValueError(f"reset_mask leaves env(s) {never.tolist()} never reset: the first reset "
+                                 "of every env must be a full reset (or a mask that includes it)")
         seeds = None
         if seed is None:
             if not self._seeded:
                 base = int(self.np_random.integers(0, 2**62))
                 seeds = base + np.arange(self.num_envs, dtype=np.uint64)
-        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
-            if seed < 0:
-                raise ValueError(f"seed = {seed}: must be >= 0")
+        elif isinstance(seed, int) and not isinstance(seed, bool):
             seeds = np.uint64(seed) + np.arange(self.num_envs, dtype=np.uint64)
         else:
             seeds = np.asarray(seed)
@@ -115,10 +130,17 @@ class TiltsitterVectorEnv(VectorEnv):
         if seeds is not None:
             self._seeded = True
         self._venv.reset(seeds, mask)
+        self._was_reset |= self._all if mask is None else mask
+        if mask is not None:  # the info keys' masks mark the envs this reset touched
+            self._masks = {"_" + k: mask.copy() for k in INFO_KEYS}
         obs, _, _, _, info = self._out()
+        self._masks = {"_" + k: self._all for k in INFO_KEYS}
         return obs, info
 
     def step(self, actions):
+        self._check_open()
+        if not self._was_reset.all():
+            raise RuntimeError("call reset() before step(): the envs have not been reset")
         a = np.asarray(actions, dtype=np.float32)
         if a.shape != (self.num_envs, self.single_action_space.shape[0]):
             raise ValueError(f"actions must have shape {(self.num_envs, self.single_action_space.shape[0])}; "

@@ -259,7 +259,12 @@ double InducedVelocity(double T, double rho, double A, double v_ax, double v_edg
     return v_edge < 1e-9 ? v0 : glauert(v0, 3);
   }
   // Descent: empirical vortex-ring / windmill-brake fit (axial), blended with
-  // Glauert as edgewise flow sweeps the wake away.
+  // Glauert as edgewise flow sweeps the wake away. The fit's weight also fades in
+  // over the first kVortexRingFade vh of descent, so that with edgewise flow the
+  // descent branch meets the climb branch (Glauert) at v_ax = 0; without the fade
+  // it jumped there by up to 10 % of v_i (both the fit and Glauert give vh at
+  // v_ax = 0 only without edgewise flow), and hovering in wind crosses v_ax = 0
+  // all the time.
   const double x = v_ax / vh;
   double vi_axial;
   if (x >= -2.0) {
@@ -268,7 +273,7 @@ double InducedVelocity(double T, double rho, double A, double v_ax, double v_edg
     vi_axial = vh * (-x / 2 - std::sqrt(x * x / 4 - 1));
   }
   const double e = v_edge / vh;
-  const double w = std::exp(-e * e);
+  const double w = std::exp(-e * e) * std::min(1.0, -x / kVortexRingFade);
   return w * vi_axial + (1 - w) * glauert(vh, 60);
 }
 

@@ -42,7 +42,9 @@ double FlapMomentRatio(double chord_ratio);
 
 // Momentum-theory induced velocity (m/s) at the disk for thrust T (N), axial
 // inflow v_axial (m/s, positive into the disk from the front, i.e. climb) and
-// edgewise speed v_edge (m/s); includes the empirical vortex-ring correction in descent.
+// edgewise speed v_edge (m/s); includes the empirical vortex-ring correction in
+// descent, weighted exp(-(v_edge/vh)^2) min(1, -v_axial / (kVortexRingFade vh)).
+inline constexpr double kVortexRingFade = 0.25;  // -, descent (in vh) over which that correction fades in
 double InducedVelocity(double thrust, double rho, double disk_area, double v_axial, double v_edge);
 
 // Switches for tests and experiments.

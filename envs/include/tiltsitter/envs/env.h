@@ -102,6 +102,8 @@ class Env {
   int obs_dim_ = 0, act_dim_ = 0;
   std::vector<float> obs_low_, obs_high_;
   std::vector<float> action_, prev_action_;  // (act_dim) clipped
+  // The episode's start: the sensors observation's position and velocity before the first GPS fix.
+  Vector3d p_start_W_ = Vector3d::Zero(), v_start_W_ = Vector3d::Zero();
   std::int64_t episode_steps_ = 0;
   std::int64_t max_steps_ = 0;
   EnvInfo info_;
