@@ -18,9 +18,12 @@ from .targets import error_pct
 
 def _maxeval(text):
     try:
-        return int(text)
+        v = int(text)
     except ValueError:
-        raise ValueError(f"--maxeval = {text!r}: must be an integer in [1, 1000000]")
+        v = None
+    if v is None or not 1 <= v <= 1000000:
+        raise ValueError(f"--maxeval = {text if v is not None else repr(text)}: must be an integer in [1, 1000000]")
+    return v
 
 
 def _target_name(t):

@@ -22,7 +22,7 @@ class UserError(Exception):
     """Bad input from the user: printed without a traceback, exit status 1."""
 
 
-def _nonneg_float(name):
+def _nonneg_float(name, hi=math.inf, unit=""):
     def parse(text):
         try:
             v = float(text)
@@ -30,8 +30,13 @@ def _nonneg_float(name):
             raise argparse.ArgumentTypeError(f"{name} = {text!r}: must be a number")
         if not math.isfinite(v) or v < 0:
             raise argparse.ArgumentTypeError(f"{name} = {text!r}: must be a finite number >= 0")
+        if v > hi:
+            raise argparse.ArgumentTypeError(f"{name} = {text!r}: must be in [0, {hi:g}]{unit}")
         return v
     return parse
+
+
+MAX_AIRSPEED = 100.0  # m/s, the simulator's speed bound ([sim] max_speed): beyond it the force model is not used
 
 
 def _pitch_deg(text):
@@ -56,30 +61,78 @@ def _seed(text):
 
 def _params_file(text):
     p = Path(text)
+    if p.is_dir():
+        raise argparse.ArgumentTypeError(f"--params = {text!r}: is a directory, not a file")
     if not p.is_file():
         raise argparse.ArgumentTypeError(f"--params = {text!r}: no such file")
     return p
 
 
 class _OutputDir:
-    """Writes into a temporary sibling directory, renamed into place on success only."""
+    """An output directory written all or nothing: the outputs go to a hidden temporary
+    directory inside it and are moved into it only when the command succeeded, replacing
+    files of the same names; other files in it are left alone. On failure (or
+    interruption) nothing is left: not the temporary directory, nor the output directory
+    when this call created it."""
 
     def __init__(self, path):
         self.path = Path(path)
 
+    def check(self):
+        """Raises UserError when the path cannot be an output directory (call before long work)."""
+        p = self.path
+        if p.exists() and not p.is_dir():
+            raise UserError(f"--out {str(p)!r}: exists and is not a directory")
+        if p.is_symlink() and not p.exists():
+            raise UserError(f"--out {str(p)!r}: is a broken symbolic link")
+        q = p.absolute()
+        while not q.exists():  # the nearest existing ancestor must be a writable directory
+            q = q.parent
+        if not q.is_dir():
+            raise UserError(f"--out {str(p)!r}: {str(q)!r} is not a directory")
+        if not os.access(q, os.W_OK | os.X_OK):
+            raise UserError(f"--out {str(p)!r}: {str(q)!r} is not writable")
+
     def __enter__(self):
-        parent = self.path.resolve().parent
-        parent.mkdir(parents=True, exist_ok=True)
-        self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.path.name}.", dir=parent))
+        self.check()
+        self.created = []  # directories made here, innermost last
+        q = self.path.absolute()
+        missing = []
+        while not q.exists():
+            missing.append(q)
+            q = q.parent
+        try:
+            for d in reversed(missing):
+                d.mkdir()
+                self.created.append(d)
+            self.tmp = Path(tempfile.mkdtemp(prefix=".tiltsitter-partial-", dir=self.path))
+        except OSError as e:
+            self._remove_created()
+            raise UserError(f"--out {str(self.path)!r}: cannot create it ({e.strerror or e})")
         return self.tmp
+
+    def _remove_created(self):
+        for d in reversed(self.created):
+            try:
+                d.rmdir()  # only if still empty
+            except OSError:
+                break
 
     def __exit__(self, exc_type, exc, tb):
         if exc_type is not None:
             shutil.rmtree(self.tmp, ignore_errors=True)
+            self._remove_created()
             return False
-        if self.path.exists():
-            shutil.rmtree(self.path)
-        os.replace(self.tmp, self.path)
+        try:
+            for item in sorted(self.tmp.iterdir()):
+                dest = self.path / item.name
+                if dest.is_dir() and not dest.is_symlink() and item.is_dir():
+                    shutil.rmtree(dest)  # an output directory of the same name from an earlier run
+                os.replace(item, dest)
+        except OSError as e:
+            raise UserError(f"--out {str(self.path)!r}: cannot move the results into place ({e.strerror or e}); "
+                            f"they are in {str(self.tmp)!r}")
+        self.tmp.rmdir()
         return False
 
 
@@ -95,8 +148,8 @@ def _toml_tables(path):
             text = Path(path).read_text(encoding="utf-8")
             return set(re.findall(r"^\s*\[+\s*([A-Za-z0-9_-]+)", text, re.M)) | \
                 set(re.findall(r"^\s*([A-Za-z0-9_-]+)\s*[.=]", text, re.M))
-    with open(path, "rb") as f:
-        return set(tomllib.load(f))
+    text = Path(path).read_bytes().decode("utf-8-sig")  # a BOM, as the C++ loader accepts
+    return set(tomllib.loads(text))
 
 
 def _config(args):
@@ -193,7 +246,10 @@ def cmd_fly(args):
     names = [n for n, _ in scenarios()]
     if args.scenario not in names:
         raise UserError(f"scenario {args.scenario!r} is unknown (choices: {', '.join(names)})")
+    _OutputDir(args.out).check()  # before the flight, not after it
     cfg = _config(args)
+    if args.controller is None:  # the params file's controller.variant if it sets one, else the default
+        args.controller = {f["path"]: f["value"] for f in cfg.fields()}["controller.variant"]
     try:
         cfg.load_string(f'[controller]\nvariant = "{args.controller}"\n', "--controller")
     except ConfigError as e:
@@ -295,8 +351,9 @@ def build_parser():
 
     f = sub.add_parser("fly", help="fly a scenario with the baseline controller (default: the full mission)")
     f.add_argument("scenario", nargs="?", default="mission", help="scenario name (see `tiltsitter scenarios`)")
-    f.add_argument("--controller", choices=("tre", "e", "tr"), default="tre",
-                   help="tre: tilt + elevons, e: elevons only, tr: tilt only")
+    f.add_argument("--controller", choices=("tre", "e", "tr"), default=None,
+                   help="tre: tilt + elevons, e: elevons only, tr: tilt only (default: the --params file's "
+                        "controller.variant if it sets one, else tre)")
     f.add_argument("--params", type=_params_file, help="TOML file overriding the embedded parameters")
     f.add_argument("--wind", choices=WIND_PRESETS, default=None, help="wind preset (default: the scenario's)")
     f.add_argument("--seed", type=_seed, default=0)
@@ -308,13 +365,13 @@ def build_parser():
 
     e = sub.add_parser("effectiveness", help="control effectiveness of the force model vs the targets")
     common(e, wind=False)
-    e.add_argument("--airspeed", type=_nonneg_float("--airspeed"), default=0.0, help="m/s")
+    e.add_argument("--airspeed", type=_nonneg_float("--airspeed", MAX_AIRSPEED, " m/s"), default=0.0, help="m/s")
     e.add_argument("--pitch-deg", type=_pitch_deg, default=0.0, help="deg (0 hover, -90 forward flight)")
     e.set_defaults(func=cmd_effectiveness)
 
     w = sub.add_parser("windtunnel", help="the paper's wind-tunnel sweep: moments to CSV and PNG")
     common(w, wind=False)
-    w.add_argument("--airspeed", type=_nonneg_float("--airspeed"), default=15.0, help="m/s")
+    w.add_argument("--airspeed", type=_nonneg_float("--airspeed", MAX_AIRSPEED, " m/s"), default=15.0, help="m/s")
     w.add_argument("--out", default="runs/windtunnel", help="output directory")
     w.set_defaults(func=cmd_windtunnel)
 
@@ -340,6 +397,10 @@ def main(argv=None):
         return args.func(args)
     except (UserError, ConfigError, ValueError) as e:
         print(f"tiltsitter {args.command}: error: {e}", file=sys.stderr)
+        return 1
+    except OSError as e:  # a file the command reads or writes: named by the error
+        where = f"{e.filename}: " if getattr(e, "filename", None) else ""
+        print(f"tiltsitter {args.command}: error: {where}{e.strerror or e}", file=sys.stderr)
         return 1
 
 

@@ -1108,7 +1108,9 @@ class Roll(Experiment):
               for v in rs}
         ok = {v: sum(r["summary"]["success"] for r in rs[v]) for v in rs}
         sat = {v: ff[v]["saturation_tilt"] + (ff[v]["saturation_elevon"] if v == "tre" else 0.0) for v in rs}
-        ratio = ff["tr"]["roll_error_mean_deg"] / ff["tre"]["roll_error_mean_deg"]
+        # No forward flight (e.g. a --params file whose plant never reaches cruise): no error to compare.
+        den = ff["tre"]["roll_error_mean_deg"]
+        ratio = ff["tr"]["roll_error_mean_deg"] / den if den > 0 else float("nan")
         why = ("in this model tilt alone banks the aircraft nearly as well as tilt + elevons: the TR reaches its "
                "tilt limit more often (next row) but its error stays close to the TRE's. The wing in the swept-back "
                "slipstream cancels only part of the tilted thrust's roll moment (the windtunnel roll rows), which "
@@ -1225,9 +1227,23 @@ def run(names, out, quick=False, params=None, jobs=1, log=print):
     meta = {"quick": quick, "experiments": names, "flights": len(set(flights)), "jobs": jobs,
             "params": str(params) if params else None, "factor_band": FACTOR_BAND, "verdict_counts": counts,
             "wall_time_s": time.monotonic() - t_start}
-    (out / "metrics.json").write_text(json.dumps({"meta": meta, "experiments": metrics}, indent=2, default=_json))
+    (out / "metrics.json").write_text(json.dumps(_finite({"meta": meta, "experiments": metrics}), indent=2,
+                                                 default=_json, allow_nan=False))
     (out / "report.md").write_text(_report(sections, all_rows, meta))
     return all_rows, meta
+
+
+def _finite(x):
+    """The same structure with NaN / inf (floats or numpy) replaced by None: metrics.json is strict JSON."""
+    if isinstance(x, dict):
+        return {k: _finite(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_finite(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _finite(x.tolist())
+    if isinstance(x, (float, np.floating)) and not math.isfinite(float(x)):
+        return None
+    return x
 
 
 def _json(x):

@@ -67,8 +67,11 @@ def read_history(sweep, path):
     """Records of history.csv (as Tuner.run takes them); errors name the file, the line and the column."""
     cols = history_columns(sweep)
     n_par, n_con, n_scn = len(sweep.params), len(sweep.constraints), len(sweep.scenarios)
-    with open(path, newline="") as f:
-        rows = list(csv.reader(f))
+    try:
+        with open(path, newline="", encoding="utf-8") as f:
+            rows = list(csv.reader(f))
+    except UnicodeDecodeError as e:
+        raise ValueError(f"{path}: not a history written by tune (not UTF-8 text: {e.reason} at byte {e.start})")
     if not rows or rows[0] != cols:
         raise ValueError(f"{path}: header does not match the sweep (parameters, constraints or scenarios changed); "
                          f"use another --out")
@@ -198,20 +201,30 @@ def cmd_tune(args):
     if args.dask:
         from .dask_eval import parse_address
         parse_address(args.dask)
+    if not args.out and sweep.name and (sweep.name in (".", "..") or any(c in sweep.name for c in "/\\")):
+        raise ValueError(f"{sweep_path}: [sweep] name = {sweep.name!r}: must be a plain name (no '/', '\\', "
+                         "'.' or '..'): it names the output directory runs/tune/<name>")
     out = Path(args.out) if args.out else Path("runs/tune") / (sweep.name or sweep_path.stem)
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out = {str(out)!r}: is not a directory")
     hist_path = out / HISTORY
-    sweep_text = sweep_path.read_text()
+    sweep_text = sweep_path.read_text(encoding="utf-8")
     history, baseline = [], None
     if args.resume:
         saved = out / "sweep.toml"
-        if saved.is_file() and saved.read_text() != sweep_text:
+        if saved.is_file() and saved.read_bytes() != sweep_text.encode("utf-8"):
             raise ValueError(f"--resume: {saved} differs from {sweep_path}; the sweep changed (use another --out)")
         if hist_path.is_file():
             history = read_history(sweep, hist_path)
         if (out / "baseline.json").is_file():
-            baseline = json.loads((out / "baseline.json").read_text())["flights"]
+            bpath = out / "baseline.json"
+            try:
+                baseline = json.loads(bpath.read_text(encoding="utf-8"))["flights"]
+                if not isinstance(baseline, list):
+                    raise TypeError("'flights' is not a list")
+            except (ValueError, KeyError, TypeError) as e:
+                raise ValueError(f"--resume: {bpath}: not a baseline written by tune ({type(e).__name__}: {e}); "
+                                 "delete it to fly the baseline again")
     elif hist_path.exists():
         raise ValueError(f"--out = {str(out)!r}: {HISTORY} exists; pass --resume to continue it or choose another --out")
 

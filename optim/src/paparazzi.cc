@@ -3,6 +3,7 @@
 #include <pugixml.hpp>
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -369,6 +370,14 @@ std::vector<FirmwareDefine> FirmwareDefines(const SimConfig& cfg) {
 
 // ------------------------------------------------------------------- export
 std::string ExportAirframeXml(const SimConfig& cfg, const std::string& airframe_name) {
+  // The name lands in an XML attribute (and in file names of the firmware build): a plain name only.
+  const bool plain = !airframe_name.empty() && airframe_name.size() <= 64 &&
+                     std::all_of(airframe_name.begin(), airframe_name.end(), [](unsigned char c) {
+                       return std::isalnum(c) || c == '_' || c == '-' || c == '.';
+                     });
+  if (!plain)
+    throw ConfigError("<export>: airframe name '" + airframe_name +
+                      "': must be 1 to 64 letters, digits, '_', '-' or '.'");
   const auto defs = FirmwareDefines(cfg);
   std::ostringstream os;
   os << "<?xml version=\"1.0\"?>\n"

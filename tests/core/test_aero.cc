@@ -415,6 +415,36 @@ TEST(Aero, WakeInHoverFollowsTheRotorAxis) {
   }
 }
 
+// Flow exactly along a tilted rotor's axis and the same flow with 1e-7 m/s of edgewise
+// flow give the same wrench and wash axis: the wake-deflection model has no special case at
+// zero edgewise flow any more (it used to take the rotor axis there: immersion 0 vs 0.49, a
+// 0.39 N jump in the normal force at 5 m/s, 0.6 rad tilt, 3 N per rotor). Without a free
+// stream the axis is still the rotor axis.
+TEST(Aero, WakeAxisIsContinuousAsTheEdgewiseFlowVanishes) {
+  Airframe a;
+  AeroModel m(a);
+  const double tilt = 0.6;
+  const Vector3d n(-std::sin(tilt), 0, -std::cos(tilt));
+  const Vector3d perp(std::cos(tilt), 0, -std::sin(tilt));  // normal to n in the x-z plane
+  ForceOptions opt;
+  for (const double v_ax : {2.0, 5.0, 10.0}) {
+    BodyState s0, s1;
+    s0.v_W = -v_ax * n;  // the air arrives along the axis from the front (climb-like)
+    s1.v_W = s0.v_W + 1e-7 * perp;
+    AeroDiagnostics d0, d1;
+    const Wrench w0 = m.Compute(s0, {tilt, tilt, 3.0, 3.0, 0, 0}, {}, Vector3d::Zero(), opt, &d0);
+    const Wrench w1 = m.Compute(s1, {tilt, tilt, 3.0, 3.0, 0, 0}, {}, Vector3d::Zero(), opt, &d1);
+    EXPECT_NEAR((w0.force_B - w1.force_B).norm(), 0.0, 1e-5) << "v_ax " << v_ax;
+    EXPECT_NEAR((w0.torque_B - w1.torque_B).norm(), 0.0, 1e-5) << "v_ax " << v_ax;
+    EXPECT_NEAR((d0.rotors[0].wash_axis_B - d1.rotors[0].wash_axis_B).norm(), 0.0, 1e-6);
+    EXPECT_NEAR(d0.rotors[0].wash_immersion, d1.rotors[0].wash_immersion, 1e-6);
+  }
+  BodyState still;
+  AeroDiagnostics d;
+  m.Compute(still, {tilt, tilt, 3.0, 3.0, 0, 0}, {}, Vector3d::Zero(), opt, &d);
+  EXPECT_NEAR((d.rotors[0].wash_axis_B + n).norm(), 0.0, 1e-12);
+}
+
 // Forward flight along the chord at 15 m/s with the rotors tilted 63 deg (the
 // wind tunnel): the free stream sweeps the slipstream back along the chord.
 // The air leaving the disk centre moves along -n at v_ax + v(s) and edgewise

@@ -133,6 +133,31 @@ TEST(Simulator, EnergyConservedWithForcesAndContactOff) {
   EXPECT_NEAR((ang_mom_W(sim.state()) - h0).norm(), 0.0, 0.01 * h0.norm());
 }
 
+// WorldParams::body_gyroscopic switches Bullet's w x I w term: off, a torque-free body keeps
+// its world-frame angular velocity (Bullet integrates omega_W without it); on, it keeps its
+// angular momentum and omega_W precesses. (Bullet sets the flag by default; the switch used
+// to only ever add it, so off changed nothing.)
+TEST(Simulator, GyroscopicSwitchTurnsEulersTermOnAndOff) {
+  for (const bool gyro : {false, true}) {
+    SimConfig c = QuietConfig();
+    c.sim.world.ground = false;
+    c.sim.world.body_gyroscopic = gyro;
+    Simulator sim(c);
+    sim.force_options() = ForceOptions{false, false, false, false};
+    InitialCondition ic = HoverAt(Vector3d(0, 0, -50));
+    ic.body.w_B = Vector3d(2.0, 0.5, -1.0);  // about a non-principal axis
+    sim.Reset(0, ic);
+    const Vector3d w0_W = sim.state().q_WB * sim.state().w_B;
+    for (int k = 0; k < 1000; ++k) sim.Step({0, 0, 0, 0, 0, 0});
+    const double drift = (sim.state().q_WB * sim.state().w_B - w0_W).norm() / w0_W.norm();
+    if (gyro) {
+      EXPECT_GT(drift, 0.05) << "omega_W should precess with the gyroscopic term";
+    } else {
+      EXPECT_LT(drift, 1e-9) << "omega_W should stay constant without it";
+    }
+  }
+}
+
 std::vector<double> Fingerprint(const Simulator& s) {
   const auto& b = s.state();
   const auto& m = s.measurements();

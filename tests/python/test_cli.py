@@ -10,6 +10,9 @@ import pytest
 
 import tiltsitter
 from tiltsitter import cli
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def run(*args):
@@ -93,6 +96,8 @@ def test_scenarios_lists_the_builtins():
     (["fly", "--params", "/nonexistent.toml"], "no such file"),
     (["effectiveness", "--pitch-deg", "500"], "--pitch-deg"),
     (["effectiveness", "--airspeed", "nan"], "--airspeed"),
+    (["effectiveness", "--airspeed", "1e308"], "[0, 100] m/s"),
+    (["windtunnel", "--airspeed", "1e308"], "[0, 100] m/s"),
 ])
 def test_bad_flags_exit_nonzero(args, needle, tmp_path):
     r = run(*args, *(["--out", str(tmp_path / "o")] if args[0] == "fly" else []))
@@ -153,3 +158,72 @@ def test_step_rejects_bad_actions():
         sim.step(np.zeros(5))
     with pytest.raises(ValueError, match="thrust_L"):
         sim.step(np.array([0, 0, np.nan, 0, 0, 0.0]))
+
+
+def test_out_writes_into_an_existing_directory_and_keeps_other_files(tmp_path):
+    """--out is a directory the results go into: files of other names stay (it used to be replaced
+    whole, deleting what it held), same-named outputs are replaced, no temporary directory is left."""
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "thesis.tex").write_text("keep me")
+    (out / "windtunnel.csv").write_text("old")
+    r = run("windtunnel", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    assert (out / "thesis.tex").read_text() == "keep me"
+    assert (out / "windtunnel.csv").read_text() != "old" and (out / "windtunnel.png").is_file()
+    assert sorted(p.name for p in out.iterdir()) == ["thesis.tex", "windtunnel.csv", "windtunnel.png"]
+    # "." from inside a directory: the current directory, nothing else touched
+    sub = tmp_path / "cwd"
+    sub.mkdir()
+    (sub / "notes.txt").write_text("x")
+    r = subprocess.run([sys.executable, "-m", "tiltsitter", "windtunnel", "--out", "."], cwd=sub,
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert sorted(p.name for p in sub.iterdir()) == ["notes.txt", "windtunnel.csv", "windtunnel.png"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["cwd", "mine"]
+
+
+def test_out_that_cannot_be_a_directory_fails_before_the_work(tmp_path):
+    f = tmp_path / "afile"
+    f.write_text("x")
+    r = run("fly", "hover", "--out", str(f))
+    assert r.returncode == 1 and "exists and is not a directory" in r.stderr and "Traceback" not in r.stderr
+    assert "flying" not in r.stdout  # refused before the flight
+    assert f.read_text() == "x" and sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
+    r = run("windtunnel", "--out", str(f / "sub"))
+    assert r.returncode == 1 and "not a directory" in r.stderr and "Traceback" not in r.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
+
+
+def test_a_directory_is_not_a_params_file(tmp_path):
+    d = tmp_path / "adir"
+    d.mkdir()
+    r = run("fly", "hover", "--params", str(d), "--out", str(tmp_path / "o"))
+    assert r.returncode != 0 and "is a directory" in r.stderr
+    r = run("calibrate", str(ROOT / "experiments/calibration/modeling_targets.toml"), "--params", str(d),
+            "--out", str(tmp_path / "c"))
+    assert r.returncode == 1 and "is a directory" in r.stderr, r.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["adir"]
+
+
+def test_fly_takes_the_controller_of_the_params_file_and_accepts_a_bom(tmp_path):
+    p = tmp_path / "e.toml"
+    p.write_bytes(b"\xef\xbb\xbf" + b'[controller]\nvariant = "e"\n')
+    out = tmp_path / "o"
+    r = run("fly", "hover", "--params", str(p), "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    assert json.loads((out / "summary.json").read_text())["controller"] == "e"
+    assert "with the E controller" in r.stdout
+    r = run("fly", "hover", "--params", str(p), "--controller", "tr", "--out", str(out))  # the flag wins
+    assert r.returncode == 0, r.stderr
+    assert json.loads((out / "summary.json").read_text())["controller"] == "tr"
+
+
+def test_a_diverging_estimate_does_not_hang_the_flight(tmp_path):
+    """An absurd accelerometer noise makes the attitude estimate diverge to huge angles; wrapping
+    them used to loop ~angle / 2 pi times (the flight never ended and ignored Ctrl-C)."""
+    p = tmp_path / "noisy.toml"
+    p.write_text("[sensors.accel]\nnoise_sigma = 1e15\n")
+    r = subprocess.run([sys.executable, "-m", "tiltsitter", "fly", "hover", "--params", str(p), "--out",
+                        str(tmp_path / "o")], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr

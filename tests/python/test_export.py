@@ -253,3 +253,32 @@ def test_parameters_the_firmware_cannot_take_name_the_file(toml, needle, fmt, tm
     assert r.returncode == 1
     assert f"{params}{needle}" in r.stderr, r.stderr
     assert not out.exists()
+
+
+def test_export_refuses_a_name_that_is_not_plain(tmp_path):
+    o = tmp_path / "n.xml"
+    r = run("export", "--name", '"><evil/>', "-o", str(o))
+    assert r.returncode != 0 and "airframe name" in r.stderr and "letters, digits" in r.stderr
+    assert not o.exists()
+    r = run("export", "--name", "tre_tailsitter-2.v1", "-o", str(o))
+    assert r.returncode == 0, r.stderr
+    assert '<airframe name="tre_tailsitter-2.v1">' in o.read_text()
+
+
+def test_export_writes_into_a_fifo_instead_of_replacing_it(tmp_path):
+    """An existing special file (a pipe, /dev/stdout) is written to; renaming a temporary file over
+    it used to turn it into a regular file."""
+    import os
+    import stat
+    import threading
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    got = []
+    reader = threading.Thread(target=lambda: got.append(open(fifo, "rb").read()), daemon=True)
+    reader.start()
+    r = run("export", "-o", str(fifo))
+    reader.join(timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert stat.S_ISFIFO(os.stat(fifo).st_mode)
+    assert got and got[0].startswith(b"<?xml")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["pipe"]

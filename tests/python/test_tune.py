@@ -199,3 +199,27 @@ def test_resume_rejects_a_changed_sweep(tmp_path):
     sweep.write_text(changed)
     r = run(sweep, "--out", out, "--resume")
     assert r.returncode == 1 and "sweep changed" in r.stderr
+
+
+def test_sweep_name_must_be_a_plain_name(tmp_path):
+    """The name picks runs/tune/<name>: a path in it would write outside runs/tune."""
+    p = tmp_path / "esc.toml"
+    p.write_text(SWEEP.format(alg="LN_BOBYQA", maxeval=2, starts=1).replace('name = "small"',
+                                                                           'name = "../../escape"'))
+    r = run(p, cwd=tmp_path)
+    assert r.returncode == 1 and "plain name" in r.stderr and str(p) in r.stderr
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["esc.toml"]
+
+
+def test_resume_with_a_corrupt_baseline_names_the_file(tmp_path):
+    sweep = sweep_file(tmp_path, maxeval=2, alg="LN_SBPLX")
+    out = tmp_path / "out"
+    assert run(sweep, "--out", out).returncode == 0
+    for text in ('{"nope": 1}', "not json", '{"flights": 3}'):
+        (out / "baseline.json").write_text(text)
+        r = run(sweep, "--out", out, "--resume")
+        assert r.returncode == 1 and "baseline.json" in r.stderr and "Traceback" not in r.stderr, r.stderr
+    (out / "history.csv").write_bytes(b"\xff\xfe garbage")
+    (out / "baseline.json").unlink()
+    r = run(sweep, "--out", out, "--resume")
+    assert r.returncode == 1 and "history.csv" in r.stderr and "Traceback" not in r.stderr, r.stderr

@@ -8,6 +8,9 @@ namespace tiltsitter {
 namespace {
 
 double WrapPi(double a) {
+  // Huge angles (a diverging estimate) in one step: the loops below would take ~a / 2 pi
+  // iterations. Finite moderate ones keep the loops (bitwise as before); NaN passes through.
+  if (std::abs(a) > 1e3) a = std::remainder(a, 2 * kPi);
   while (a > kPi) a -= 2 * kPi;
   while (a <= -kPi) a += 2 * kPi;
   return a;
@@ -399,7 +402,10 @@ Wrench AeroModel::Compute(const BodyState& body, const ActuatorVector& act, cons
       wk.speed_at_wing = v_s;
       if (v_ax + vi <= 0) {
         immersion_scale = 0.0;  // the wake is blown forward, away from the wing
-      } else if (v_edge > 1e-9) {
+      } else if (Vector3d(0.0, v_hub.y(), v_hub.z()).squaredNorm() > 0.0) {
+        // Any free stream in the wing plane, also one along a tilted rotor's axis (its part
+        // normal to the wing is left out whatever its direction), so the axis is continuous as
+        // the edgewise flow vanishes; without one (hover) the axis is exactly -n.
         // Transit time from the disk to the station s_end along -n, 4-point
         // Gauss-Legendre (smooth integrand, the jet speed grows over ~R).
         auto transit = [&](double s_end) {

@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <set>
@@ -438,10 +441,13 @@ void LoadTomlString(const std::string& text, const std::string& origin, VisitFn 
 }
 
 std::string ReadTextFile(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw ConfigError(path + ": is a directory, not a file");
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw ConfigError(path + ": cannot open file");
+  if (!in) throw ConfigError(path + ": cannot open file (" + std::strerror(errno) + ")");
   std::ostringstream ss;
   ss << in.rdbuf();
+  if (in.bad()) throw ConfigError(path + ": read failed");
   return ss.str();
 }
 
@@ -466,10 +472,23 @@ std::vector<FlatField> Flatten(VisitFn root) {
 }
 
 void WriteFileAtomic(const std::string& path, const std::string& content) {
+  std::error_code ec;
+  const auto st = std::filesystem::status(path, ec);
+  if (std::filesystem::is_directory(st)) throw ConfigError(path + ": is a directory, not a file");
+  if (std::filesystem::exists(st) && !std::filesystem::is_regular_file(st)) {
+    // A device, FIFO or socket (/dev/stdout, /dev/null, a pipe): write to it; renaming a
+    // temporary file over it would replace the special file with a regular one.
+    std::ofstream out(path, std::ios::binary);
+    if (!out) throw ConfigError(path + ": cannot write (" + std::strerror(errno) + ")");
+    out << content;
+    out.flush();
+    if (!out) throw ConfigError(path + ": write failed");
+    return;
+  }
   const std::string tmp = path + ".tmp." + std::to_string(::getpid());
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw ConfigError(path + ": cannot write file");
+    if (!out) throw ConfigError(path + ": cannot write file (" + std::strerror(errno) + ")");
     out << content;
     out.flush();
     if (!out) {
@@ -478,8 +497,9 @@ void WriteFileAtomic(const std::string& path, const std::string& content) {
     }
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const std::string why = std::strerror(errno);
     std::remove(tmp.c_str());
-    throw ConfigError(path + ": cannot rename temporary file into place");
+    throw ConfigError(path + ": cannot rename the temporary file into place (" + why + ")");
   }
 }
 

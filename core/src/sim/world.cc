@@ -71,7 +71,10 @@ BulletWorld::BulletWorld(const Airframe& a, const WorldParams& p) : impl_(std::m
   I.body = std::make_unique<btRigidBody>(info);
   I.body->setActivationState(DISABLE_DEACTIVATION);
   I.body->setSleepingThresholds(0, 0);
-  if (p.body_gyroscopic) I.body->setFlags(I.body->getFlags() | BT_ENABLE_GYROSCOPIC_FORCE_IMPLICIT_BODY);
+  // Bullet sets the implicit gyroscopic term by default: set or clear it explicitly, so that
+  // body_gyroscopic = false really integrates w without the w x I w term.
+  const int gyro = BT_ENABLE_GYROSCOPIC_FORCE_IMPLICIT_BODY;
+  I.body->setFlags(p.body_gyroscopic ? (I.body->getFlags() | gyro) : (I.body->getFlags() & ~gyro));
   I.world.addRigidBody(I.body.get());
 
   if (p.ground) {
