@@ -147,7 +147,8 @@ SweepSpec LoadSweep(const std::string& text, const std::string& origin) {
         else sc.weight = dv;
       }
       if (r.Real(*t, P, "max_time", dv)) {
-        if (!(dv > 0)) r.Error(t->get("max_time"), P + "max_time", " = " + Num(dv) + ": must be > 0 s");
+        if (!(dv > 0 && dv <= kMaxFlightTime))
+          r.Error(t->get("max_time"), P + "max_time", " = " + Num(dv) + ": must be in (0, " + Num(kMaxFlightTime) + "] s");
         else sc.max_time = dv;
       }
       if (r.Str(*t, P, "wind", sc.wind) && sc.wind != "base") {

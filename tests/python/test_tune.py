@@ -160,6 +160,8 @@ def test_flight_job_is_pure_plain_data():
     (("lower = 0.05", "lower = 5.0"), ["params.q.lower", "5", "must be < upper"]),
     (("LN_BOBYQA", "LN_NOPE"), ["sweep.algorithm", "LN_NOPE", "unknown"]),
     (("tuning_seeds = [1, 2]", "tuning_seeds = []"), ["sweep.tuning_seeds", "non-empty"]),
+    (("[scenarios.pivot_takeoff]", "[scenarios.pivot_takeoff]\nmax_time = 1e300"),
+     ["scenarios.pivot_takeoff.max_time", "1e+300", "(0, 86400] s"]),
 ])
 def test_bad_sweep_files_fail_before_any_flight(tmp_path, edit, words):
     text = SWEEP.format(alg="LN_BOBYQA", maxeval=3, starts=1).replace(*edit)

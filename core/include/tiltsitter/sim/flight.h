@@ -14,6 +14,9 @@
 
 namespace tiltsitter {
 
+// s, the longest flight RunFlight flies (a day: far beyond any scenario; bounds the step count).
+inline constexpr double kMaxFlightTime = 86400.0;
+
 struct Scenario {
   std::string name;
   std::string description;
@@ -125,7 +128,7 @@ struct FlightSummary {
 struct FlightOptions {
   double log_rate = 100.0;  // Hz (0: no log)
   double arm_time = 0.5;    // s on the ground before spooling up
-  double max_time = 0.0;    // s, override of the scenario's (0: keep)
+  double max_time = 0.0;    // s, override of the scenario's (0: keep); at most kMaxFlightTime
   double settle_time = 2.0; // s simulated after disarming before the landing is judged
   // Transition windows also record the plant's pitch effectiveness and the
   // tilt/elevon shares (TransitionStats): 8 extra force-model evaluations per
