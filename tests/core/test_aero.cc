@@ -145,10 +145,20 @@ TEST(Aero, InducedVelocityInDescentIsTheSmallestGlauertRoot) {
         const double axial = xa >= -2.0
                                  ? vh * (1.0 - 1.125 * xa - 1.372 * xa * xa - 1.718 * xa * xa * xa - 0.655 * xa * xa * xa * xa)
                                  : vh * (-xa / 2 - std::sqrt(xa * xa / 4 - 1));
-        const double w = std::exp(-xe * xe) * std::min(1.0, -xa / kVortexRingFade);
+        // With edgewise flow the fit is lowered near v_ax = 0 by vh - (Glauert's root at v_ax = 0),
+        // fading out over kVortexRingFade vh (that root found the same way, independently).
+        auto f0 = [&](double v) { return v * std::sqrt(v_edge * v_edge + v * v) - vh * vh; };
+        double lo0 = 0, hi0 = vh;
+        for (int i = 0; i < 200; ++i) {
+          const double m = 0.5 * (lo0 + hi0);
+          (f0(m) < 0 ? lo0 : hi0) = m;
+        }
+        const double shift = (vh - 0.5 * (lo0 + hi0)) * std::max(0.0, 1.0 + xa / kVortexRingFade);
+        const double w = std::exp(-xe * xe);
         const double vi = InducedVelocity(T, rho, A, v_ax, v_edge);
         ASSERT_TRUE(std::isfinite(vi));
-        EXPECT_NEAR(vi, w * axial + (1 - w) * root, 1e-9 * vh) << "T " << T << " v_ax/vh " << xa << " v_edge/vh " << xe;
+        EXPECT_NEAR(vi, w * (axial - shift) + (1 - w) * root, 1e-9 * vh)
+            << "T " << T << " v_ax/vh " << xa << " v_edge/vh " << xe;
         EXPECT_LE(vi, std::max(axial, vh + std::abs(v_ax)) + 1e-12);
       }
     }
@@ -156,10 +166,10 @@ TEST(Aero, InducedVelocityInDescentIsTheSmallestGlauertRoot) {
 }
 
 // Continuity at v_ax = 0: with edgewise flow the climb branch is Glauert's root, and the
-// descent branch must meet it there (the vortex-ring fit's weight fades in over
-// kVortexRingFade vh of descent). Before the fade it jumped by up to 10 % of v_i (9.1 % at
-// 3 N with 8 m/s edgewise), which hovering in wind crosses all the time. Also: the change
-// over the fade band is no larger than the fit's own change there in axial descent.
+// descent branch must meet it there (the vortex-ring fit is lowered near v_ax = 0 by the
+// edgewise reduction of the hover value). Before it jumped by up to 10 % of v_i (9.1 % at
+// 3 N with 8 m/s edgewise), which hovering in wind crosses all the time. No step inside the
+// fade band either, and axial descent (no edgewise flow) is exactly the fit.
 TEST(Aero, InducedVelocityIsContinuousAtZeroAxialInflow) {
   const double rho = 1.225, A = 0.0127;
   for (double T : {0.5, 2.4, 6.0}) {
@@ -178,6 +188,9 @@ TEST(Aero, InducedVelocityIsContinuousAtZeroAxialInflow) {
       }
       EXPECT_LT(max_step, 2e-3 * vh) << "T " << T << " v_edge/vh " << xe;
     }
+    const double x = -0.1;
+    EXPECT_EQ(InducedVelocity(T, rho, A, x * vh, 0.0),
+              vh * (1.0 - 1.125 * x - 1.372 * x * x - 1.718 * x * x * x - 0.655 * x * x * x * x));
   }
 }
 

@@ -262,12 +262,12 @@ double InducedVelocity(double T, double rho, double A, double v_ax, double v_edg
     return v_edge < 1e-9 ? v0 : glauert(v0, 3);
   }
   // Descent: empirical vortex-ring / windmill-brake fit (axial), blended with
-  // Glauert as edgewise flow sweeps the wake away. The fit's weight also fades in
-  // over the first kVortexRingFade vh of descent, so that with edgewise flow the
-  // descent branch meets the climb branch (Glauert) at v_ax = 0; without the fade
-  // it jumped there by up to 10 % of v_i (both the fit and Glauert give vh at
-  // v_ax = 0 only without edgewise flow), and hovering in wind crosses v_ax = 0
-  // all the time.
+  // Glauert as edgewise flow sweeps the wake away. Both the fit and the climb
+  // branch give vh at v_ax = 0 only without edgewise flow; with it the climb branch
+  // gives Glauert's hover root v_e0 < vh, so near v_ax = 0 the fit is lowered by
+  // (vh - v_e0), fading out over the first kVortexRingFade vh of descent: the
+  // branches meet at v_ax = 0 (they jumped by up to 10 % of v_i, and hovering in
+  // wind crosses v_ax = 0 all the time), and axial descent is the fit as before.
   const double x = v_ax / vh;
   double vi_axial;
   if (x >= -2.0) {
@@ -275,8 +275,14 @@ double InducedVelocity(double T, double rho, double A, double v_ax, double v_edg
   } else {
     vi_axial = vh * (-x / 2 - std::sqrt(x * x / 4 - 1));
   }
+  if (v_edge > 0) {
+    // Glauert at v_ax = 0 in closed form: v^2 (v_edge^2 + v^2) = vh^4.
+    const double ve2 = v_edge * v_edge, vh2 = vh * vh;
+    const double v_e0 = std::sqrt(0.5 * (std::sqrt(ve2 * ve2 + 4 * vh2 * vh2) - ve2));
+    vi_axial -= (vh - v_e0) * std::max(0.0, 1.0 + x / kVortexRingFade);
+  }
   const double e = v_edge / vh;
-  const double w = std::exp(-e * e) * std::min(1.0, -x / kVortexRingFade);
+  const double w = std::exp(-e * e);
   return w * vi_axial + (1 - w) * glauert(vh, 60);
 }
 

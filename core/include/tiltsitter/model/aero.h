@@ -43,8 +43,10 @@ double FlapMomentRatio(double chord_ratio);
 // Momentum-theory induced velocity (m/s) at the disk for thrust T (N), axial
 // inflow v_axial (m/s, positive into the disk from the front, i.e. climb) and
 // edgewise speed v_edge (m/s); includes the empirical vortex-ring correction in
-// descent, weighted exp(-(v_edge/vh)^2) min(1, -v_axial / (kVortexRingFade vh)).
-inline constexpr double kVortexRingFade = 0.25;  // -, descent (in vh) over which that correction fades in
+// descent, weighted exp(-(v_edge/vh)^2) against Glauert and, with edgewise flow, lowered near
+// v_axial = 0 by the edgewise reduction of the hover value (fading out over kVortexRingFade vh
+// of descent) so that it meets the climb branch there.
+inline constexpr double kVortexRingFade = 0.25;  // -, descent (in vh) over which that shift fades out
 double InducedVelocity(double thrust, double rho, double disk_area, double v_axial, double v_edge);
 
 // Switches for tests and experiments.
