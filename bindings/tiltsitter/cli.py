@@ -7,6 +7,7 @@ import os
 import shutil
 import sys
 import tempfile
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -391,8 +392,16 @@ def build_parser():
     return p
 
 
+def _exit_on_sigterm():
+    """SIGTERM (a job scheduler, `kill`) unwinds like Ctrl-C, so no partial output is left."""
+    import signal
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, lambda signum, frame: sys.exit(128 + signum))
+
+
 def main(argv=None):
     args = build_parser().parse_args(argv)
+    _exit_on_sigterm()
     try:
         return args.func(args)
     except (UserError, ConfigError, ValueError) as e:

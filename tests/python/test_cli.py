@@ -227,3 +227,19 @@ def test_a_diverging_estimate_does_not_hang_the_flight(tmp_path):
     r = subprocess.run([sys.executable, "-m", "tiltsitter", "fly", "hover", "--params", str(p), "--out",
                         str(tmp_path / "o")], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
+
+
+def test_sigterm_during_a_flight_leaves_no_partial_output(tmp_path):
+    import signal
+    import time
+    out = tmp_path / "o"
+    p = subprocess.Popen([sys.executable, "-m", "tiltsitter", "fly", "mission", "--out", str(out)],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    for line in p.stdout:  # wait until the flight runs
+        if "t =" in line:
+            break
+    time.sleep(0.5)
+    p.send_signal(signal.SIGTERM)
+    p.wait(timeout=120)
+    assert p.returncode == 128 + signal.SIGTERM
+    assert not out.exists() and list(tmp_path.iterdir()) == []
