@@ -554,19 +554,18 @@ class ClimbDescent(Experiment):
         # Elevon saturation during the descent leg (leg 3 of climb_descent), in flight, and which
         # limit: the share of the saturated steps with the saturated elevons' mean deflection
         # below zero (downward; positive is trailing edge up, as in the paper).
-        desc_sat, desc_down = {}, {}
-        for v in rs:
-            desc_sat[v], desc_down[v] = self.descent_saturation(rs[v])
-        # The same for each face of the wing the wind meets.
+        # Descent saturation (share, downward share) per face of the wing the wind meets and variant;
+        # the headline rows are the belly's.
+        sat = {face: {v: self.descent_saturation(per[v]) for v in per} for face, per in by_face.items()}
+        desc_sat = {v: sat["belly"][v][0] for v in rs}
+        desc_down = {v: sat["belly"][v][1] for v in rs}
         faces = {}
         for face, per in by_face.items():
-            sat_e, down_e = self.descent_saturation(per["e"])
-            sat_t, _ = self.descent_saturation(per["tre"])
             faces[face] = {
                 "e_completed": sum(r["summary"]["success"] for r in per["e"]),
                 "tre_completed": sum(r["summary"]["success"] for r in per["tre"]),
-                "e_descent_saturation": sat_e, "e_descent_saturation_downward_share": down_e,
-                "tre_descent_saturation": sat_t,
+                "e_descent_saturation": sat[face]["e"][0], "e_descent_saturation_downward_share": sat[face]["e"][1],
+                "tre_descent_saturation": sat[face]["tre"][0],
                 "e_descent_error_m": _mean([r["summary"]["position_error_m"]["descent_mean"] for r in per["e"]
                                             if r["summary"]["position_error_m"]["descent_mean"] > 0]),
             }

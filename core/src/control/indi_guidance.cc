@@ -7,15 +7,6 @@ namespace tiltsitter {
 
 namespace {
 
-double WrapPi(double a) {
-  // Huge angles (a diverging estimate) in one step: the loops below would take ~a / 2 pi
-  // iterations. Finite moderate ones keep the loops (bitwise as before); NaN passes through.
-  if (std::abs(a) > 1e3) a = std::remainder(a, 2 * kPi);
-  while (a > kPi) a -= 2 * kPi;
-  while (a < -kPi) a += 2 * kPi;
-  return a;
-}
-
 Eigen::Vector3d ClampNorm(const Eigen::Vector3d& v, double max) {
   const double n = v.norm();
   return n > max ? Eigen::Vector3d(v * (max / n)) : v;

@@ -3,20 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include "tiltsitter/math/rotation.h"
+
 namespace tiltsitter {
-
-namespace {
-
-double WrapPi(double a) {
-  // Huge angles (a diverging estimate) in one step: the loops below would take ~a / 2 pi
-  // iterations. Finite moderate ones keep the loops (bitwise as before); NaN passes through.
-  if (std::abs(a) > 1e3) a = std::remainder(a, 2 * kPi);
-  while (a > kPi) a -= 2 * kPi;
-  while (a <= -kPi) a += 2 * kPi;
-  return a;
-}
-
-}  // namespace
 
 double FlapTau(double E) {
   const double th = std::acos(2 * E - 1);

@@ -471,6 +471,19 @@ std::vector<FlatField> Flatten(VisitFn root) {
   return f.out_;
 }
 
+namespace {
+
+// Writes `content` to `path` (created or truncated); false (errno set) on failure.
+bool WriteAll(const std::string& path, const std::string& content) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  if (!out) return false;
+  out << content;
+  out.flush();
+  return static_cast<bool>(out);
+}
+
+}  // namespace
+
 void WriteFileAtomic(const std::string& path, const std::string& content) {
   std::error_code ec;
   const auto st = std::filesystem::status(path, ec);
@@ -478,23 +491,14 @@ void WriteFileAtomic(const std::string& path, const std::string& content) {
   if (std::filesystem::exists(st) && !std::filesystem::is_regular_file(st)) {
     // A device, FIFO or socket (/dev/stdout, /dev/null, a pipe): write to it; renaming a
     // temporary file over it would replace the special file with a regular one.
-    std::ofstream out(path, std::ios::binary);
-    if (!out) throw ConfigError(path + ": cannot write (" + std::strerror(errno) + ")");
-    out << content;
-    out.flush();
-    if (!out) throw ConfigError(path + ": write failed");
+    if (!WriteAll(path, content)) throw ConfigError(path + ": cannot write (" + std::strerror(errno) + ")");
     return;
   }
   const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw ConfigError(path + ": cannot write file (" + std::strerror(errno) + ")");
-    out << content;
-    out.flush();
-    if (!out) {
-      std::remove(tmp.c_str());
-      throw ConfigError(path + ": write failed");
-    }
+  if (!WriteAll(tmp, content)) {
+    const std::string why = std::strerror(errno);
+    std::remove(tmp.c_str());
+    throw ConfigError(path + ": cannot write file (" + why + ")");
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
     const std::string why = std::strerror(errno);

@@ -39,4 +39,13 @@ inline constexpr double kDegToRad = kPi / 180.0;
 inline constexpr double kRadToDeg = 180.0 / kPi;
 inline constexpr double kGravity = 9.81;  // m/s^2, +z in NED
 
+// Angle wrapped into (-pi, pi]. Huge angles (a diverging estimate) are reduced with one
+// remainder first, so the loops never run more than a few times; NaN passes through.
+inline double WrapPi(double a) {
+  if (std::abs(a) > 1e3) a = std::remainder(a, 2 * kPi);
+  while (a > kPi) a -= 2 * kPi;
+  while (a <= -kPi) a += 2 * kPi;
+  return a;
+}
+
 }  // namespace tiltsitter
