@@ -605,7 +605,7 @@ class ClimbDescent(Experiment):
                     + " and it pitches over and hits the ground instead of drifting 2.7 m. Its hover elevon "
                     "effectiveness is half the flight-test value (6.5 vs 13.1 (rad/s^2)/rad per elevon), and its "
                     "hover margin in wind is the difference of two opposing moments, the wing's and the rotors' "
-                    "H-force, whose coefficient is an estimate (docs/model.md: with rotor.h_force_coeff 0.5-1.5 "
+                    "H-force, whose coefficient is an estimate (docs/model.md: with rotor.h_force_coeff 0.5-1.0 "
                     "instead of 0.15 the E completes)"
                     if travel[1] and travel[2] and thrust_drop else None)
         down_txt = {v: ("" if desc_down[v] is None else

@@ -287,6 +287,55 @@ TEST(Aero, FlapShiftEqualsRotatedAngle) {
 // scalar Section() at each strip's angle of attack: flow from the rigid-body
 // motion, elevon shifts up to beyond the series range of the flap's sincos
 // (1 rad), a strip at rest in the air, and reversed flow.
+// Pitch damping of the bare wing in cruise (zero angle of attack, 15 m/s) by
+// finite differences in the pitch rate, against quasi-steady thin-airfoil
+// theory of a steady pull-up applied strip by strip: per unit span a couple
+// -pi rho b^3 U q / 2 (b the half chord; C_m,q = -pi/4 per q c / 2U, the
+// rotation's upwash along the chord as a camber) and the circulatory lift of
+// the angle of attack the rotation gives the three-quarter chord,
+// q z_3/4 / U, at the quarter chord's arm from the CG (a normal force along
+// -x_B).
+TEST(Aero, PitchDampingInCruiseIsQuasiSteadyThinAirfoilTheory) {
+  const Airframe a;
+  const AeroModel m(a);
+  ForceOptions wing_only;
+  wing_only.propwash = false;
+  wing_only.rotor_aero = false;
+  wing_only.rotor_torques = false;
+  const double U = 15.0, rho = a.aero.air_density, h = 1e-3;
+  auto wrench = [&](double q) {
+    BodyState s;
+    s.v_W = Vector3d(0, 0, -U);  // identity attitude: flying nose (-z_B) first
+    s.w_B = Vector3d(0, q, 0);
+    return m.Compute(s, ActuatorVector{}, {}, Vector3d::Zero(), wing_only);
+  };
+  const Wrench wp = wrench(h), wm = wrench(-h);
+  const double dM_dq = (wp.torque_B.y() - wm.torque_B.y()) / (2 * h);
+  const double dFx_dq = (wp.force_B.x() - wm.force_B.x()) / (2 * h);
+  // Section lift slope at zero angle of attack, by differences of the section model.
+  const double d = 1e-6, ar = a.wing.aspect_ratio(), E = a.wing.elevon_chord_ratio;
+  const double cl_a = (Section(a.aero, m.lift_slope(), ar, d, 0, FlapMomentRatio(E)).cl -
+                       Section(a.aero, m.lift_slope(), ar, -d, 0, FlapMomentRatio(E)).cl) / (2 * d);
+  // The normal force of a small angle alpha is q c (cl + cd) alpha to first order (the drag turns with the flow).
+  const double cd_0 = Section(a.aero, m.lift_slope(), ar, 0, 0, FlapMomentRatio(E)).cd;
+  double want_M = 0, want_Fx = 0;
+  const int n = a.wing.strips_per_half;
+  const double half = 0.5 * a.wing.span;
+  for (int i = 0; i < n; ++i) {
+    const double y0 = half * i / n, y1 = half * (i + 1) / n, width = y1 - y0;
+    const double c = a.wing.ChordAt(0.5 * (y0 + y1)), b = 0.5 * c;
+    const double z_le = -a.mass.cg_from_le, z_qc = z_le + 0.25 * c, z_34 = z_le + 0.75 * c;
+    const double dL_dq = 0.5 * rho * U * U * c * (cl_a + cd_0) * z_34 / U;
+    want_Fx += 2 * width * -dL_dq;
+    want_M += 2 * width * (-0.5 * kPi * rho * b * b * b * U + z_qc * -dL_dq);
+  }
+  EXPECT_NEAR(dM_dq, want_M, 1e-3 * std::abs(want_M));
+  EXPECT_NEAR(dFx_dq, want_Fx, 1e-3 * std::abs(want_Fx));
+  // Most of it is the couple: -pi rho U / 16 * int c^3 dy = -5.3e-3 N m s here.
+  EXPECT_LT(dM_dq, -0.005);
+  EXPECT_GT(dM_dq, -0.01);
+}
+
 TEST(Aero, WingWrenchIsTheSumOfItsSections) {
   Airframe a;
   a.aero.flap_efficiency = 1.5;  // shifts up to 0.91 x the deflection: some beyond 1 rad
@@ -327,7 +376,13 @@ TEST(Aero, WingWrenchIsTheSumOfItsSections) {
         const double y = side == 0 ? -yc : yc;
         const double chord = a.wing.ChordAt(yc);
         const Vector3d r(0, y, -a.mass.cg_from_le + 0.25 * chord);
-        const Vector3d flow = -(v_air_B + s.w_B.cross(r));
+        // Chordwise flow and the flow angle at the mid-chord; the normal flow at the
+        // three-quarter chord in the flow's sense (z_mid + c/4 cos(angle)).
+        const Vector3d r_mid(0, y, -a.mass.cg_from_le + 0.5 * chord);
+        const Vector3d flow_mid = -(v_air_B + s.w_B.cross(r_mid));
+        const double cos_mid = flow_mid.z() / std::hypot(flow_mid.x(), flow_mid.z());
+        const Vector3d r_eval = r_mid + Vector3d(0, 0, 0.25 * chord * (std::isfinite(cos_mid) ? cos_mid : 0.0));
+        const Vector3d flow = -(v_air_B + s.w_B.cross(r_eval));
         const double in_elevon =
             std::max(0.0, std::min(y1, a.wing.elevon_y_outer) - std::max(y0, a.wing.elevon_y_inner)) / width;
         const double shift = -FlapTau(E) * a.aero.flap_efficiency * (side == 0 ? c.elevon_L : c.elevon_R) * in_elevon;
@@ -338,6 +393,9 @@ TEST(Aero, WingWrenchIsTheSumOfItsSections) {
         const Vector3d f = q * chord * width * (sc.cl * lift_dir + sc.cd * drag_dir);
         force += f;
         torque += r.cross(f) + Vector3d(0, q * chord * chord * width * sc.cm, 0);
+        // The pitch rate's camber couple (half chord b, chordwise stream U): -pi rho b^3 |U| q / 2.
+        const double b = 0.5 * chord, U = flow.z(), rho = a.aero.air_density;
+        torque.y() += -0.5 * kPi * rho * b * b * b * std::abs(U) * s.w_B.y() * width;
       }
     }
     const double scale = 1e-12 * (1 + force.norm());

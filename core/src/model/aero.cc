@@ -144,12 +144,14 @@ struct SectionBatch {
     chord[i] = c;
   }
 
-  // Force (fx, fz along x_B, z_B) and pitching moment per metre of span and
-  // dynamic pressure q of elements [0, n), for air density rho. Compiled for
+  // Force (fx, fz along x_B, z_B) and pitching moment about the quarter chord
+  // per metre of span and dynamic pressure q of elements [0, n), for air
+  // density rho and pitch rate w_y (rad/s, about y_B: the rotation's camber
+  // couple below). Compiled for
   // AVX2 as well (chosen at load time where the processor has it): wider
   // vectors, the same IEEE operations per element (no FMA), so the same bits.
   __attribute__((target_clones("avx2", "default")))
-  void Evaluate(const SectionConstants& k, double rho, int n) {
+  void Evaluate(const SectionConstants& k, double rho, double w_y, int n) {
     for (int i = 0; i < n; ++i) {  // flow angle and the flap's shift
       const double V2 = ux[i] * ux[i] + uz[i] * uz[i];
       const bool moving = V2 >= 1e-12;
@@ -173,6 +175,21 @@ struct SectionBatch {
       Forces<4>(k, n);
     } else {
       Forces<0>(k, n);
+    }
+    // Quasi-steady thin-airfoil theory of a section pitching at w_y in its
+    // chordwise stream U (uz, positive from the leading to the trailing edge),
+    // with the state alone (no accelerations): the circulatory lift takes its
+    // angle of attack at the three-quarter chord (the caller's flow), and the
+    // rotation's linear upwash along the chord acts like a camber, a pure
+    // couple -pi rho b^3 |U| w_y / 2 (b the half chord): C_m = -pi/4 per
+    // q c / (2 U) in forward flow and, mirrored, in reversed flow; it
+    // vanishes as the flow turns normal to the chord (U -> 0). In a steady
+    // pull-up that is the whole apparent-mass contribution (Theodorsen's
+    // normal force pi rho b^2 (h'' + U alpha') is zero there); what is left
+    // out needs accelerations (docs/model.md).
+    for (int i = 0; i < n; ++i) {
+      const double hb = 0.5 * chord[i];
+      m[i] += -0.5 * kPi * rho * hb * hb * hb * std::abs(uz[i]) * w_y;
     }
   }
 
@@ -460,9 +477,20 @@ Wrench AeroModel::Compute(const BodyState& body, const ActuatorVector& act, cons
     int nw = 0;
     for (int j = 0; j < ns; ++j) {
       const Strip& s = strips_[j];
-      // Flow relative to the strip at its quarter chord, -(v_air_B + w x r), r = (0, y, z_qc).
-      const double ux = -(v_air_B.x() + (w.y() * s.z_qc - w.z() * s.y));
+      // Flow relative to the strip, -(v_air_B + w x r), r = (0, y, z): chordwise the same at
+      // every z; normal to the chord taken at the three-quarter chord in the flow's sense
+      // (thin-airfoil theory: the circulatory lift of a pitching section is set by the
+      // normal velocity there), z = z_mid + (c/4) cos(flow angle), which moves to the
+      // geometric quarter chord in reversed flow and to the mid-chord in flow normal to
+      // the chord. The flow at the mid-chord gives the angle.
+      const double ux_mid = -(v_air_B.x() + (w.y() * s.z_mid - w.z() * s.y));
       const double uz = -(v_air_B.z() + w.x() * s.y);
+      const double qc_arm = 0.25 * s.chord * w.y();  // normal velocity from mid- to three-quarter chord per cos
+      auto three_quarter = [qc_arm](double fx_mid, double fz) {
+        const double v2 = fx_mid * fx_mid + fz * fz;
+        return v2 > 1e-24 ? fx_mid - qc_arm * fz / std::sqrt(v2) : fx_mid;
+      };
+      const double ux = three_quarter(ux_mid, uz);
       const double elevon = s.y < 0 ? act[kElevonL] : act[kElevonR];
       // Upward deflection reduces lift: negative angle shift.
       const double shift = -flap_tau_ * ap.flap_efficiency * elevon * s.elevon_fraction;
@@ -487,12 +515,13 @@ Wrench AeroModel::Compute(const BodyState& body, const ActuatorVector& act, cons
         const double u2 = ux * ux + uz * uz;
         const double vw2 = g * g * v_s * v_s;
         const double kappa = kappa_jet + (1 - kappa_jet) * u2 / (u2 + vw2);
-        b.Set(ns + nw, ux + gv * wk.dir_B.x(), uz + gv * wk.dir_B.z(), shift, s.chord);
+        const double uz_w = uz + gv * wk.dir_B.z();
+        b.Set(ns + nw, three_quarter(ux_mid + gv * wk.dir_B.x(), uz_w), uz_w, shift, s.chord);
         washed[nw++] = {j, f_span_frac, f_span_frac * kappa};
         if (diag) diag->rotors[k].wash_radius = Rs;
       }
     }
-    b.Evaluate(section_, rho, ns + nw);  // every section at once (vectorised)
+    b.Evaluate(section_, rho, w.y(), ns + nw);  // every section at once (vectorised)
 
     // Scatter: per strip the free-stream force plus each slipstream's increment;
     // the wing's wrench accumulated in scalars (r = (0, y, z_qc), f = (fx, 0, fz)).
