@@ -137,11 +137,15 @@ SectionCoefficients SectionRotated(const SectionConstants& k, double cae, double
 struct SectionBatch {
   static constexpr int kMaxJobs = 3 * 2 * 64;  // every strip (strips_per_half <= 64) free + in two slipstreams
 
-  void Set(int i, double flow_x, double flow_z, double flap, double c) {
-    ux[i] = flow_x;
+  // flow_x_mid: the normal flow at the mid-chord; pitch_arm: the change of the
+  // normal flow from the mid-chord to the three-quarter chord per cosine of the
+  // flow angle, (c/4) w_y (Evaluate moves flow_x there).
+  void Set(int i, double flow_x_mid, double flow_z, double flap, double c, double pitch_arm) {
+    ux[i] = flow_x_mid;
     uz[i] = flow_z;
     flap_shift[i] = flap;
     chord[i] = c;
+    arm[i] = pitch_arm;
   }
 
   // Force (fx, fz along x_B, z_B) and pitching moment about the quarter chord
@@ -152,6 +156,12 @@ struct SectionBatch {
   // vectors, the same IEEE operations per element (no FMA), so the same bits.
   __attribute__((target_clones("avx2", "default")))
   void Evaluate(const SectionConstants& k, double rho, double w_y, int n) {
+    for (int i = 0; i < n; ++i) {  // the normal flow at the three-quarter chord in the flow's sense
+      const double Vm2 = ux[i] * ux[i] + uz[i] * uz[i];
+      const bool flow = Vm2 > 1e-24;
+      const double shifted = ux[i] - arm[i] * uz[i] / std::sqrt(flow ? Vm2 : 1.0);
+      ux[i] = flow ? shifted : ux[i];
+    }
     for (int i = 0; i < n; ++i) {  // flow angle and the flap's shift
       const double V2 = ux[i] * ux[i] + uz[i] * uz[i];
       const bool moving = V2 >= 1e-12;
@@ -193,7 +203,7 @@ struct SectionBatch {
     }
   }
 
-  double ux[kMaxJobs], uz[kMaxJobs], flap_shift[kMaxJobs], chord[kMaxJobs];  // inputs
+  double ux[kMaxJobs], uz[kMaxJobs], flap_shift[kMaxJobs], chord[kMaxJobs], arm[kMaxJobs];  // inputs
   double fx[kMaxJobs], fz[kMaxJobs], m[kMaxJobs], q[kMaxJobs];               // outputs
 
  private:
@@ -470,8 +480,9 @@ Wrench AeroModel::Compute(const BodyState& body, const ActuatorVector& act, cons
     SectionBatch b;  // uninitialised scratch on the stack
     struct Washed {
       int strip;
-      double fraction;  // span fraction of the strip inside the slipstream
-      double weight;    // fraction x momentum-turning factor
+      double fraction;   // span fraction of the strip inside the slipstream
+      double kappa_jet;  // momentum-turning limit of the jet
+      double vw2;        // squared wash speed at the strip
     };
     std::array<Washed, SectionBatch::kMaxJobs> washed;
     int nw = 0;
@@ -485,16 +496,11 @@ Wrench AeroModel::Compute(const BodyState& body, const ActuatorVector& act, cons
       // the chord. The flow at the mid-chord gives the angle.
       const double ux_mid = -(v_air_B.x() + (w.y() * s.z_mid - w.z() * s.y));
       const double uz = -(v_air_B.z() + w.x() * s.y);
-      const double qc_arm = 0.25 * s.chord * w.y();  // normal velocity from mid- to three-quarter chord per cos
-      auto three_quarter = [qc_arm](double fx_mid, double fz) {
-        const double v2 = fx_mid * fx_mid + fz * fz;
-        return v2 > 1e-24 ? fx_mid - qc_arm * fz / std::sqrt(v2) : fx_mid;
-      };
-      const double ux = three_quarter(ux_mid, uz);
+      const double pitch_arm = 0.25 * s.chord * w.y();
       const double elevon = s.y < 0 ? act[kElevonL] : act[kElevonR];
       // Upward deflection reduces lift: negative angle shift.
       const double shift = -flap_tau_ * ap.flap_efficiency * elevon * s.elevon_fraction;
-      b.Set(j, ux, uz, shift, s.chord);
+      b.Set(j, ux_mid, uz, shift, s.chord, pitch_arm);
       if (!opt.propwash) continue;
       for (int k = 0; k < 2; ++k) {
         const Wash& wk = wash[k];
@@ -511,13 +517,10 @@ Wrench AeroModel::Compute(const BodyState& body, const ActuatorVector& act, cons
         const double v_s = wk.speed_at_wing, Rs = wk.radius;
         const double gv = g * v_s;
         // A wing can turn at most the momentum of a slipstream narrower than its chord.
+        // (relaxing to 1 as the free stream dominates: see the scatter below)
         const double kappa_jet = std::min(1.0, ap.jet_turning * kPi * Rs / (s.chord * lift_slope_));
-        const double u2 = ux * ux + uz * uz;
-        const double vw2 = g * g * v_s * v_s;
-        const double kappa = kappa_jet + (1 - kappa_jet) * u2 / (u2 + vw2);
-        const double uz_w = uz + gv * wk.dir_B.z();
-        b.Set(ns + nw, three_quarter(ux_mid + gv * wk.dir_B.x(), uz_w), uz_w, shift, s.chord);
-        washed[nw++] = {j, f_span_frac, f_span_frac * kappa};
+        b.Set(ns + nw, ux_mid + gv * wk.dir_B.x(), uz + gv * wk.dir_B.z(), shift, s.chord, pitch_arm);
+        washed[nw++] = {j, f_span_frac, kappa_jet, g * g * v_s * v_s};
         if (diag) diag->rotors[k].wash_radius = Rs;
       }
     }
@@ -532,9 +535,12 @@ Wrench AeroModel::Compute(const BodyState& body, const ActuatorVector& act, cons
       double fx = b.fx[j], fz = b.fz[j], m = b.m[j];  // per metre of span
       double washed_total = 0;
       int last = -1;
+      const double u2 = b.ux[j] * b.ux[j] + b.uz[j] * b.uz[j];  // the strip's free stream (three-quarter chord)
       for (; iw < nw && washed[iw].strip == j; ++iw) {
         const int i = ns + iw;
-        const double wgt = washed[iw].weight;
+        const Washed& wd = washed[iw];
+        const double kappa = wd.kappa_jet + (1 - wd.kappa_jet) * u2 / (u2 + wd.vw2);
+        const double wgt = wd.fraction * kappa;
         fx += wgt * (b.fx[i] - b.fx[j]);
         fz += wgt * (b.fz[i] - b.fz[j]);
         m += wgt * (b.m[i] - b.m[j]);
