@@ -356,6 +356,26 @@ TEST(FlightLoop, HoverHoldInCalmAir) {
   EXPECT_EQ(r.summary.saturation_any, 0.0);
 }
 
+// An airframe too heavy for its rotors starts a hover scenario at full thrust, not
+// at half its weight per rotor (which no rotor gives), and then falls.
+TEST(FlightLoop, OverweightHoverStartsWithinTheThrustLimit) {
+  SimConfig c;
+  c.wind = WindPreset("calm");
+  c.airframe.mass.mass = 10.0;  // weight 98 N against two rotors' maximum
+  ASSERT_GT(0.5 * c.airframe.mass.mass * kGravity, c.airframe.rotor.max_thrust());
+  Scenario s = MakeScenario("hover");
+  s.max_time = 0.5;
+  const auto r = RunFlight(c, s, 1);
+  const FlightLog& log = r.log;
+  for (const char* name : {"act_thrust_L", "act_thrust_R"}) {
+    const int k = log.column(name);
+    ASSERT_GE(k, 0) << name;
+    EXPECT_EQ(log.columns[k][0], c.airframe.rotor.max_thrust()) << name;
+    for (double u : log.columns[k]) EXPECT_LE(u, c.airframe.rotor.max_thrust()) << name;
+  }
+  EXPECT_FALSE(r.summary.success);
+}
+
 TEST(FlightLoop, InsTracksTheTruePositionInGustyHover) {
   // The navigation filter (accelerometer + delayed GPS) against the true state over a gusty hover.
   const auto r = Fly("hover", "tre", 4, "paper_outdoor");

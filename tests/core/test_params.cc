@@ -107,6 +107,10 @@ TEST(Params, ErrorsNameFileKeyValueRule) {
   EXPECT_NE(e.find("actuators.max_tilt_deg = 120"), std::string::npos) << e;
   e = LoadError("[mass]\nixx = 0.001\niyy = 0.002\nizz = 0.01\n");
   EXPECT_NE(e.find("triangle inequality"), std::string::npos) << e;
+  // Finite, but its weight overflows (it ended in "non-finite initial actuator state").
+  e = LoadError("[mass]\nmass = 1e308\n");
+  EXPECT_NE(e.find("mass.mass: 1e+308 kg: the weight m g must be finite"), std::string::npos) << e;
+  EXPECT_EQ(LoadError("[mass]\nmass = 1e300\n"), "");
   e = LoadError("[mass\nmass = 1\n");
   EXPECT_NE(e.find("TOML syntax error"), std::string::npos) << e;
   EXPECT_NE(e.find("test.toml:1"), std::string::npos) << e;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 namespace tiltsitter {
@@ -17,6 +18,11 @@ void MassParams::Visit(ParamVisitor& v) {
               Range::Positive()), izz);
   v.Real(Spec("cg_from_le", "m", "paper", "CG behind the leading edge", Range::Positive()),
          cg_from_le);
+  if (!std::isfinite(mass * kGravity)) {
+    char rule[96];
+    std::snprintf(rule, sizeof rule, "%g kg: the weight m g must be finite (mass <= 1.8e307 kg)", mass);
+    v.Rule(false, "mass.mass", rule);
+  }
   v.Rule(ixx <= iyy + izz && iyy <= ixx + izz && izz <= ixx + iyy, "mass.ixx, mass.iyy, mass.izz",
          "principal moments violate the triangle inequality (each must be <= the sum of the other "
          "two): not a physical rigid body");
