@@ -291,10 +291,11 @@ TEST(Aero, FlapShiftEqualsRotatedAngle) {
 // finite differences in the pitch rate, against quasi-steady thin-airfoil
 // theory of a steady pull-up applied strip by strip: per unit span a couple
 // -pi rho b^3 U q / 2 (b the half chord; C_m,q = -pi/4 per q c / 2U, the
-// rotation's upwash along the chord as a camber) and the circulatory lift of
-// the angle of attack the rotation gives the three-quarter chord,
-// q z_3/4 / U, at the quarter chord's arm from the CG (a normal force along
-// -x_B).
+// rotation's upwash along the chord as a camber) and the circulatory normal
+// force of the angle of attack the rotation gives the three-quarter chord,
+// q z_3/4 / U, at the quarter chord's arm from the CG (along -x_B): the
+// section's at the mid-chord's angle q z_mid / U (its normal force turns
+// with the drag) plus the slope a times q (c/4) / U.
 TEST(Aero, PitchDampingInCruiseIsQuasiSteadyThinAirfoilTheory) {
   const Airframe a;
   const AeroModel m(a);
@@ -324,8 +325,8 @@ TEST(Aero, PitchDampingInCruiseIsQuasiSteadyThinAirfoilTheory) {
   for (int i = 0; i < n; ++i) {
     const double y0 = half * i / n, y1 = half * (i + 1) / n, width = y1 - y0;
     const double c = a.wing.ChordAt(0.5 * (y0 + y1)), b = 0.5 * c;
-    const double z_le = -a.mass.cg_from_le, z_qc = z_le + 0.25 * c, z_34 = z_le + 0.75 * c;
-    const double dL_dq = 0.5 * rho * U * U * c * (cl_a + cd_0) * z_34 / U;
+    const double z_le = -a.mass.cg_from_le, z_qc = z_le + 0.25 * c, z_mid = z_le + 0.5 * c;
+    const double dL_dq = 0.5 * rho * U * U * c * ((cl_a + cd_0) * z_mid + m.lift_slope() * 0.25 * c) / U;
     want_Fx += 2 * width * -dL_dq;
     want_M += 2 * width * (-0.5 * kPi * rho * b * b * b * U + z_qc * -dL_dq);
   }
@@ -334,6 +335,39 @@ TEST(Aero, PitchDampingInCruiseIsQuasiSteadyThinAirfoilTheory) {
   // Most of it is the couple: -pi rho U / 16 * int c^3 dy = -5.3e-3 N m s here.
   EXPECT_LT(dM_dq, -0.005);
   EXPECT_GT(dM_dq, -0.01);
+}
+
+// A steady pull-up in attached flow (constant body-frame flow, wing alone) must
+// not draw energy from the pitch rate: the part of the aero power
+// P = F.v + M.w that is even in q, (P(q) + P(-q)) / 2 - P(0), is <= 0 (thin-
+// airfoil theory: the rotation's circulatory lift is normal to the plate and
+// the leading-edge suction is the mid-chord angle's, so ideal flow does no
+// net work; the camber couple and the induced drag take energy out). Tilting
+// the lift with the three-quarter chord's flow made it positive:
+// +2.4e-3 W at 15 m/s, 1 rad/s.
+TEST(Aero, SteadyPullUpDrawsNoEnergyFromThePitchRate) {
+  const Airframe a;
+  const AeroModel m(a);
+  ForceOptions wing_only;
+  wing_only.propwash = false;
+  wing_only.rotor_aero = false;
+  wing_only.rotor_torques = false;
+  for (double U : {5.0, 15.0}) {
+    for (double alpha : {-0.1, -0.05, 0.0, 0.05, 0.1}) {
+      for (double q : {0.5, 1.0, 3.0}) {
+        auto power = [&](double rate) {
+          BodyState s;
+          // identity attitude; the air meets the wing at alpha = atan2(-ux, uz), flow = -v
+          s.v_W = Vector3d(-U * std::sin(alpha), 0, -U * std::cos(alpha));
+          s.w_B = Vector3d(0, rate, 0);
+          const Wrench wr = m.Compute(s, ActuatorVector{}, {}, Vector3d::Zero(), wing_only);
+          return wr.force_B.dot(s.v_W) + wr.torque_B.dot(s.w_B);
+        };
+        const double even = 0.5 * (power(q) + power(-q)) - power(0.0);
+        EXPECT_LE(even, 0.0) << "U " << U << " alpha " << alpha << " q " << q;
+      }
+    }
+  }
 }
 
 TEST(Aero, WingWrenchIsTheSumOfItsSections) {
@@ -376,13 +410,9 @@ TEST(Aero, WingWrenchIsTheSumOfItsSections) {
         const double y = side == 0 ? -yc : yc;
         const double chord = a.wing.ChordAt(yc);
         const Vector3d r(0, y, -a.mass.cg_from_le + 0.25 * chord);
-        // Chordwise flow and the flow angle at the mid-chord; the normal flow at the
-        // three-quarter chord in the flow's sense (z_mid + c/4 cos(angle)).
+        // The section in the flow at its mid-chord.
         const Vector3d r_mid(0, y, -a.mass.cg_from_le + 0.5 * chord);
-        const Vector3d flow_mid = -(v_air_B + s.w_B.cross(r_mid));
-        const double cos_mid = flow_mid.z() / std::hypot(flow_mid.x(), flow_mid.z());
-        const Vector3d r_eval = r_mid + Vector3d(0, 0, 0.25 * chord * (std::isfinite(cos_mid) ? cos_mid : 0.0));
-        const Vector3d flow = -(v_air_B + s.w_B.cross(r_eval));
+        const Vector3d flow = -(v_air_B + s.w_B.cross(r_mid));
         const double in_elevon =
             std::max(0.0, std::min(y1, a.wing.elevon_y_outer) - std::max(y0, a.wing.elevon_y_inner)) / width;
         const double shift = -FlapTau(E) * a.aero.flap_efficiency * (side == 0 ? c.elevon_L : c.elevon_R) * in_elevon;
@@ -393,9 +423,18 @@ TEST(Aero, WingWrenchIsTheSumOfItsSections) {
         const Vector3d f = q * chord * width * (sc.cl * lift_dir + sc.cd * drag_dir);
         force += f;
         torque += r.cross(f) + Vector3d(0, q * chord * chord * width * sc.cm, 0);
-        // The pitch rate's camber couple (half chord b, chordwise stream U): -pi rho b^3 |U| q / 2.
+        // The pitch rate (half chord b, chordwise stream U): the circulation of the normal flow
+        // at the three-quarter chord in the flow's sense, a normal force at the section's centre
+        // of pressure (c/4 -> 3c/4 with the flow angle's cosine), and the camber couple
+        // -pi rho b^3 |U| q / 2.
         const double b = 0.5 * chord, U = flow.z(), rho = a.aero.air_density;
-        torque.y() += -0.5 * kPi * rho * b * b * b * std::abs(U) * s.w_B.y() * width;
+        const double d_normal_flow = 0.25 * chord * s.w_B.y() * U / std::max(std::hypot(flow.x(), flow.z()), 1e-300);
+        const double df = -0.5 * rho * chord * m.lift_slope() * sc.circulation * std::hypot(flow.x(), flow.z()) *
+                          d_normal_flow * width;
+        force.x() += df;
+        torque += r.cross(Vector3d(df, 0, 0));
+        torque.y() += chord * df * (0.25 - 0.25 * std::cos(alpha)) -
+                      0.5 * kPi * rho * b * b * b * std::abs(U) * s.w_B.y() * width;
       }
     }
     const double scale = 1e-12 * (1 + force.norm());
@@ -404,7 +443,9 @@ TEST(Aero, WingWrenchIsTheSumOfItsSections) {
       EXPECT_NEAR(diag.wing.force_B[k], force[k], scale);
       EXPECT_NEAR(got.torque_B[k], torque[k], scale) << "torque " << k << " case " << (&c - cases);
     }
-    if (c.v_W.isZero() && c.w_B.isZero()) EXPECT_EQ(got.force_B.norm(), 0.0);
+    if (c.v_W.isZero() && c.w_B.isZero()) {
+      EXPECT_EQ(got.force_B.norm(), 0.0);
+    }
   }
 }
 

@@ -127,6 +127,7 @@ SectionCoefficients SectionRotated(const SectionConstants& k, double cae, double
   c.cm = -cn * (0.25 - 0.25 * cae);
   // Attached-flow flap lift increment acts aft of c/4.
   c.cm -= wf * k.flap_moment_ratio * k.a * shift;
+  c.circulation = wf + k.rev_lift * wr;
   return c;
 }
 
@@ -137,9 +138,9 @@ SectionCoefficients SectionRotated(const SectionConstants& k, double cae, double
 struct SectionBatch {
   static constexpr int kMaxJobs = 3 * 2 * 64;  // every strip (strips_per_half <= 64) free + in two slipstreams
 
-  // flow_x_mid: the normal flow at the mid-chord; pitch_arm: the change of the
-  // normal flow from the mid-chord to the three-quarter chord per cosine of the
-  // flow angle, (c/4) w_y (Evaluate moves flow_x there).
+  // flow_x_mid, flow_z: the flow at the mid-chord; pitch_arm: (c/4) w_y, the
+  // change of the normal flow from the mid-chord to the three-quarter chord per
+  // cosine of the flow angle (see Evaluate).
   void Set(int i, double flow_x_mid, double flow_z, double flap, double c, double pitch_arm) {
     ux[i] = flow_x_mid;
     uz[i] = flow_z;
@@ -150,18 +151,12 @@ struct SectionBatch {
 
   // Force (fx, fz along x_B, z_B) and pitching moment about the quarter chord
   // per metre of span and dynamic pressure q of elements [0, n), for air
-  // density rho and pitch rate w_y (rad/s, about y_B: the rotation's camber
-  // couple below). Compiled for
+  // density rho and pitch rate w_y (rad/s, about y_B: the pitch-rate terms
+  // below). Compiled for
   // AVX2 as well (chosen at load time where the processor has it): wider
   // vectors, the same IEEE operations per element (no FMA), so the same bits.
   __attribute__((target_clones("avx2", "default")))
   void Evaluate(const SectionConstants& k, double rho, double w_y, int n) {
-    for (int i = 0; i < n; ++i) {  // the normal flow at the three-quarter chord in the flow's sense
-      const double Vm2 = ux[i] * ux[i] + uz[i] * uz[i];
-      const bool flow = Vm2 > 1e-24;
-      const double shifted = ux[i] - arm[i] * uz[i] / std::sqrt(flow ? Vm2 : 1.0);
-      ux[i] = flow ? shifted : ux[i];
-    }
     for (int i = 0; i < n; ++i) {  // flow angle and the flap's shift
       const double V2 = ux[i] * ux[i] + uz[i] * uz[i];
       const bool moving = V2 >= 1e-12;
@@ -188,18 +183,27 @@ struct SectionBatch {
     }
     // Quasi-steady thin-airfoil theory of a section pitching at w_y in its
     // chordwise stream U (uz, positive from the leading to the trailing edge),
-    // with the state alone (no accelerations): the circulatory lift takes its
-    // angle of attack at the three-quarter chord (the caller's flow), and the
-    // rotation's linear upwash along the chord acts like a camber, a pure
-    // couple -pi rho b^3 |U| w_y / 2 (b the half chord): C_m = -pi/4 per
-    // q c / (2 U) in forward flow and, mirrored, in reversed flow; it
-    // vanishes as the flow turns normal to the chord (U -> 0). In a steady
-    // pull-up that is the whole apparent-mass contribution (Theodorsen's
-    // normal force pi rho b^2 (h'' + U alpha') is zero there); what is left
-    // out needs accelerations (docs/model.md).
+    // with the state alone (a steady pull-up; no accelerations). The section
+    // above is that of the flow at the mid-chord, whose angle also sets the
+    // leading-edge suction (Garrick). The rotation's upwash, linear along the
+    // chord, adds (1) circulatory lift: the circulation is that of the normal
+    // flow at the three-quarter chord in the flow's sense (z_mid + (c/4) cos:
+    // the geometric quarter chord in reversed flow), -arm cos away from the
+    // mid-chord's, so the section's normal force grows by
+    // -1/2 rho c a w |u| arm cos = -1/2 rho c a w arm U (w: the attached
+    // branches' share, SectionCoefficients::circulation), along x_B only (a
+    // flat plate's pressure is normal to it) and at the section's centre of
+    // pressure; and (2) a camber couple -pi rho b^3 |U| w_y / 2 (b the half
+    // chord): C_m,q = -pi/4 per q c / (2 U) about the quarter chord in
+    // forward flow, mirrored in reversed flow, none in flow normal to the
+    // chord. Theodorsen's apparent-mass normal force pi rho b^2 (h'' + U alpha')
+    // is zero in a steady pull-up; what is left out needs accelerations
+    // (docs/model.md).
     for (int i = 0; i < n; ++i) {
       const double hb = 0.5 * chord[i];
-      m[i] += -0.5 * kPi * rho * hb * hb * hb * std::abs(uz[i]) * w_y;
+      const double dfx = -0.5 * rho * chord[i] * k.a * circ[i] * arm[i] * uz[i];
+      fx[i] += dfx;
+      m[i] += chord[i] * dfx * (0.25 - 0.25 * ca[i]) - 0.5 * kPi * rho * hb * hb * hb * std::abs(uz[i]) * w_y;
     }
   }
 
@@ -216,8 +220,10 @@ struct SectionBatch {
       fx[i] = qc * (c.cl * -ca[i] + c.cd * -sa[i]);
       fz[i] = qc * (c.cl * -sa[i] + c.cd * ca[i]);
       m[i] = qc * chord[i] * c.cm;
+      circ[i] = c.circulation;
     }
   }
+  double circ[kMaxJobs];
   double ca[kMaxJobs], sa[kMaxJobs], shift[kMaxJobs], cs[kMaxJobs], ss[kMaxJobs], cae[kMaxJobs], sae[kMaxJobs];
 };
 }  // namespace
@@ -488,12 +494,9 @@ Wrench AeroModel::Compute(const BodyState& body, const ActuatorVector& act, cons
     int nw = 0;
     for (int j = 0; j < ns; ++j) {
       const Strip& s = strips_[j];
-      // Flow relative to the strip, -(v_air_B + w x r), r = (0, y, z): chordwise the same at
-      // every z; normal to the chord taken at the three-quarter chord in the flow's sense
-      // (thin-airfoil theory: the circulatory lift of a pitching section is set by the
-      // normal velocity there), z = z_mid + (c/4) cos(flow angle), which moves to the
-      // geometric quarter chord in reversed flow and to the mid-chord in flow normal to
-      // the chord. The flow at the mid-chord gives the angle.
+      // Flow relative to the strip at its mid-chord, -(v_air_B + w x r), r = (0, y, z_mid)
+      // (chordwise the same at every z); the pitch rate's change of the normal flow along
+      // the chord enters through pitch_arm (SectionBatch::Evaluate).
       const double ux_mid = -(v_air_B.x() + (w.y() * s.z_mid - w.z() * s.y));
       const double uz = -(v_air_B.z() + w.x() * s.y);
       const double pitch_arm = 0.25 * s.chord * w.y();
@@ -535,7 +538,7 @@ Wrench AeroModel::Compute(const BodyState& body, const ActuatorVector& act, cons
       double fx = b.fx[j], fz = b.fz[j], m = b.m[j];  // per metre of span
       double washed_total = 0;
       int last = -1;
-      const double u2 = b.ux[j] * b.ux[j] + b.uz[j] * b.uz[j];  // the strip's free stream (three-quarter chord)
+      const double u2 = b.ux[j] * b.ux[j] + b.uz[j] * b.uz[j];  // the strip's free stream
       for (; iw < nw && washed[iw].strip == j; ++iw) {
         const int i = ns + iw;
         const Washed& wd = washed[iw];

@@ -16,6 +16,9 @@ namespace tiltsitter {
 // Section coefficients of one strip.
 struct SectionCoefficients {
   double cl = 0, cd = 0, cm = 0;  // lift, drag, pitching moment about the local quarter chord
+  // The attached branches' weights, the reversed one times its slope ratio: w_f + reversed_lift_factor w_r
+  // (1 in attached flow, 0 fully separated). The circulatory lift slope at this angle is about a x this.
+  double circulation = 0;
 };
 
 // Full-envelope NACA0012 section at angle of attack alpha (rad, any value,
