@@ -287,6 +287,15 @@ TEST(Aero, FlapShiftEqualsRotatedAngle) {
 // scalar Section() at each strip's angle of attack: flow from the rigid-body
 // motion, elevon shifts up to beyond the series range of the flap's sincos
 // (1 rad), a strip at rest in the air, and reversed flow.
+// The wing's strips only: no slipstream, no rotor forces or torques.
+ForceOptions WingAlone() {
+  ForceOptions o;
+  o.propwash = false;
+  o.rotor_aero = false;
+  o.rotor_torques = false;
+  return o;
+}
+
 // Pitch damping of the bare wing in cruise (zero angle of attack, 15 m/s) by
 // finite differences in the pitch rate, against quasi-steady thin-airfoil
 // theory of a steady pull-up applied strip by strip: per unit span a couple
@@ -299,10 +308,7 @@ TEST(Aero, FlapShiftEqualsRotatedAngle) {
 TEST(Aero, PitchDampingInCruiseIsQuasiSteadyThinAirfoilTheory) {
   const Airframe a;
   const AeroModel m(a);
-  ForceOptions wing_only;
-  wing_only.propwash = false;
-  wing_only.rotor_aero = false;
-  wing_only.rotor_torques = false;
+  const ForceOptions wing_only = WingAlone();
   const double U = 15.0, rho = a.aero.air_density, h = 1e-3;
   auto wrench = [&](double q) {
     BodyState s;
@@ -348,10 +354,7 @@ TEST(Aero, PitchDampingInCruiseIsQuasiSteadyThinAirfoilTheory) {
 TEST(Aero, SteadyPullUpDrawsNoEnergyFromThePitchRate) {
   const Airframe a;
   const AeroModel m(a);
-  ForceOptions wing_only;
-  wing_only.propwash = false;
-  wing_only.rotor_aero = false;
-  wing_only.rotor_torques = false;
+  const ForceOptions wing_only = WingAlone();
   for (double U : {5.0, 15.0}) {
     for (double alpha : {-0.1, -0.05, 0.0, 0.05, 0.1}) {
       for (double q : {0.5, 1.0, 3.0}) {
