@@ -107,6 +107,18 @@ def claim_row(exp, metric, paper_text, ours_text, holds, why="", ours_value=None
 
 
 # ------------------------------------------------------------------ helpers
+def _hover_elevon_effectiveness(params):
+    """Pitch acceleration per rad of one elevon in hover (still air), the force model's and the
+    flight-test target's ((rad/s^2)/rad)."""
+    from . import load_config
+    from . import targets
+    from ._core import ACTUATOR_NAMES, EFFECTIVENESS_ROWS, effectiveness
+    G, _ = effectiveness(load_config(params), 0.0, 0.0)
+    model = float(G[EFFECTIVENESS_ROWS.index("q"), ACTUATOR_NAMES.index("elevon_L")])
+    target = next(t for act, row, t, _ in targets.targets_at(0.0, 0.0) if act == "elevon_L" and row == "q")
+    return model, target
+
+
 def _spans(mask, t):
     out, start = [], None
     for i, m in enumerate(mask):
@@ -596,6 +608,7 @@ class ClimbDescent(Experiment):
             if (fly & (log["leg"] == 2)).any() and (fly & (log["leg"] == 3)).any():
                 thrust_drop.append(float(thr[fly & (log["leg"] == 3)].mean() / thr[fly & (log["leg"] == 2)].mean()))
         drop = _mean(thrust_drop) if thrust_drop else None
+        elevon_hover, elevon_target = _hover_elevon_effectiveness(params)
         e_margin = (f"the model's E-tailsitter uses {100 * _mean(travel[1]):.0f} % of its elevon travel in the climb "
                     f"and {100 * _mean(travel[2]):.0f} % hovering at the top (the 4 m/s wind on the upright wing); "
                     + (f"descending, its rotors give {100 * drop:.0f} % of the hover thrust, the slipstream that "
@@ -603,10 +616,14 @@ class ClimbDescent(Experiment):
                        if drop < 0.9 else
                        f"descending (rotors at {100 * drop:.0f} % of the hover thrust) the elevons saturate")
                     + " and it pitches over and hits the ground instead of drifting 2.7 m. Its hover elevon "
-                    "effectiveness is half the flight-test value (6.5 vs 13.1 (rad/s^2)/rad per elevon), and its "
+                    f"effectiveness is {elevon_hover / elevon_target:.2f} x the flight-test value "
+                    f"({elevon_hover:.1f} vs {elevon_target:.1f} (rad/s^2)/rad per elevon), and its "
                     "hover margin in wind is the difference of two opposing moments, the wing's and the rotors' "
                     "H-force, whose coefficient is an estimate (docs/model.md: with rotor.h_force_coeff 0.5-1.0 "
-                    "instead of 0.15 the E completes)"
+                    "instead of 0.15 the E completes; with the slipstream's momentum-turning factor x1.43, hover "
+                    "elevons 9.3, it completes every seed, and with the washed flap x2, at the flight-test "
+                    "value, it saturates, drifts 6.5-8.9 m and recovers on 2 of 5, but these break the tilt's "
+                    "hover yaw or the cruise elevons)"
                     if travel[1] and travel[2] and thrust_drop else None)
         down_txt = {v: ("" if desc_down[v] is None else
                         f" ({100 * desc_down[v]:.0f} % of it downward)") for v in rs}

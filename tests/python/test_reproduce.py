@@ -101,6 +101,19 @@ def test_climb_descent_qualitative(quick):
     assert all(v["tre_descent_saturation"] == 0.0 for v in f.values())
 
 
+def test_hover_elevon_effectiveness_is_the_models(tmp_path):
+    # The E row's note quotes the force model's hover elevon effectiveness against the flight test's;
+    # it is computed from the parameters in use, not written in: doubling the flap efficiency of the
+    # default (0.5) about doubles it (thin-airfoil flap lift, linear at small deflection).
+    base, target = rp._hover_elevon_effectiveness(None)
+    assert target == pytest.approx(13.1)
+    assert 0.3 * target < base < 0.7 * target  # the model's known shortfall in hover (docs/model.md)
+    p = tmp_path / "flap.toml"
+    p.write_text("[aero]\nflap_efficiency = 1.0\n")
+    doubled, _ = rp._hover_elevon_effectiveness(str(p))
+    assert doubled == pytest.approx(2 * base, rel=0.05)
+
+
 def test_transition_rows_say_what_the_paper_says(quick):
     _, _, m = quick
     rows = rows_of(m, "transition")
