@@ -11,7 +11,7 @@ namespace {
 
 // Both motors at the thrust that carries the weight (clamped to the motor range).
 void SetTrimThrust(const Airframe& a, InitialCondition* ic) {
-  const double t = std::min(0.5 * a.mass.mass * kGravity, a.rotor.max_thrust());
+  const double t = TrimThrustPerRotor(a);
   ic->actuators[kThrustL] = t;
   ic->actuators[kThrustR] = t;
 }

@@ -138,15 +138,12 @@ SectionCoefficients SectionRotated(const SectionConstants& k, double cae, double
 struct SectionBatch {
   static constexpr int kMaxJobs = 3 * 2 * 64;  // every strip (strips_per_half <= 64) free + in two slipstreams
 
-  // flow_x_mid, flow_z: the flow at the mid-chord; pitch_arm: (c/4) w_y, the
-  // change of the normal flow from the mid-chord to the three-quarter chord per
-  // cosine of the flow angle (see Evaluate).
-  void Set(int i, double flow_x_mid, double flow_z, double flap, double c, double pitch_arm) {
-    ux[i] = flow_x_mid;
+  // flow_x, flow_z: the flow at the mid-chord (the pitch rate's change of it along the chord: Evaluate).
+  void Set(int i, double flow_x, double flow_z, double flap, double c) {
+    ux[i] = flow_x;
     uz[i] = flow_z;
     flap_shift[i] = flap;
     chord[i] = c;
-    arm[i] = pitch_arm;
   }
 
   // Force (fx, fz along x_B, z_B) and pitching moment about the quarter chord
@@ -189,7 +186,7 @@ struct SectionBatch {
     // chord, adds (1) circulatory lift: the circulation is that of the normal
     // flow at the three-quarter chord in the flow's sense (z_mid + (c/4) cos:
     // the geometric quarter chord in reversed flow), -arm cos away from the
-    // mid-chord's, so the section's normal force grows by
+    // mid-chord's (arm = (c/4) w_y), so the section's normal force grows by
     // -1/2 rho c a w |u| arm cos = -1/2 rho c a w arm U (w: the attached
     // branches' share, SectionCoefficients::circulation), along x_B only (a
     // flat plate's pressure is normal to it) and at the section's centre of
@@ -200,14 +197,14 @@ struct SectionBatch {
     // is zero in a steady pull-up; what is left out needs accelerations
     // (docs/model.md).
     for (int i = 0; i < n; ++i) {
-      const double hb = 0.5 * chord[i];
-      const double dfx = -0.5 * rho * chord[i] * k.a * circ[i] * arm[i] * uz[i];
+      const double hb = 0.5 * chord[i], arm = 0.25 * chord[i] * w_y;
+      const double dfx = -0.5 * rho * chord[i] * k.a * circ[i] * arm * uz[i];
       fx[i] += dfx;
       m[i] += chord[i] * dfx * (0.25 - 0.25 * ca[i]) - 0.5 * kPi * rho * hb * hb * hb * std::abs(uz[i]) * w_y;
     }
   }
 
-  double ux[kMaxJobs], uz[kMaxJobs], flap_shift[kMaxJobs], chord[kMaxJobs], arm[kMaxJobs];  // inputs
+  double ux[kMaxJobs], uz[kMaxJobs], flap_shift[kMaxJobs], chord[kMaxJobs];  // inputs
   double fx[kMaxJobs], fz[kMaxJobs], m[kMaxJobs], q[kMaxJobs];               // outputs
 
  private:
@@ -486,9 +483,8 @@ Wrench AeroModel::Compute(const BodyState& body, const ActuatorVector& act, cons
     SectionBatch b;  // uninitialised scratch on the stack
     struct Washed {
       int strip;
-      double fraction;   // span fraction of the strip inside the slipstream
-      double kappa_jet;  // momentum-turning limit of the jet
-      double vw2;        // squared wash speed at the strip
+      double fraction;  // span fraction of the strip inside the slipstream
+      double weight;    // fraction x momentum-turning factor
     };
     std::array<Washed, SectionBatch::kMaxJobs> washed;
     int nw = 0;
@@ -496,14 +492,13 @@ Wrench AeroModel::Compute(const BodyState& body, const ActuatorVector& act, cons
       const Strip& s = strips_[j];
       // Flow relative to the strip at its mid-chord, -(v_air_B + w x r), r = (0, y, z_mid)
       // (chordwise the same at every z); the pitch rate's change of the normal flow along
-      // the chord enters through pitch_arm (SectionBatch::Evaluate).
-      const double ux_mid = -(v_air_B.x() + (w.y() * s.z_mid - w.z() * s.y));
+      // the chord enters in SectionBatch::Evaluate.
+      const double ux = -(v_air_B.x() + (w.y() * s.z_mid - w.z() * s.y));
       const double uz = -(v_air_B.z() + w.x() * s.y);
-      const double pitch_arm = 0.25 * s.chord * w.y();
       const double elevon = s.y < 0 ? act[kElevonL] : act[kElevonR];
       // Upward deflection reduces lift: negative angle shift.
       const double shift = -flap_tau_ * ap.flap_efficiency * elevon * s.elevon_fraction;
-      b.Set(j, ux_mid, uz, shift, s.chord, pitch_arm);
+      b.Set(j, ux, uz, shift, s.chord);
       if (!opt.propwash) continue;
       for (int k = 0; k < 2; ++k) {
         const Wash& wk = wash[k];
@@ -520,10 +515,12 @@ Wrench AeroModel::Compute(const BodyState& body, const ActuatorVector& act, cons
         const double v_s = wk.speed_at_wing, Rs = wk.radius;
         const double gv = g * v_s;
         // A wing can turn at most the momentum of a slipstream narrower than its chord.
-        // (relaxing to 1 as the free stream dominates: see the scatter below)
         const double kappa_jet = std::min(1.0, ap.jet_turning * kPi * Rs / (s.chord * lift_slope_));
-        b.Set(ns + nw, ux_mid + gv * wk.dir_B.x(), uz + gv * wk.dir_B.z(), shift, s.chord, pitch_arm);
-        washed[nw++] = {j, f_span_frac, kappa_jet, g * g * v_s * v_s};
+        const double u2 = ux * ux + uz * uz;
+        const double vw2 = g * g * v_s * v_s;
+        const double kappa = kappa_jet + (1 - kappa_jet) * u2 / (u2 + vw2);
+        b.Set(ns + nw, ux + gv * wk.dir_B.x(), uz + gv * wk.dir_B.z(), shift, s.chord);
+        washed[nw++] = {j, f_span_frac, f_span_frac * kappa};
         if (diag) diag->rotors[k].wash_radius = Rs;
       }
     }
@@ -538,12 +535,9 @@ Wrench AeroModel::Compute(const BodyState& body, const ActuatorVector& act, cons
       double fx = b.fx[j], fz = b.fz[j], m = b.m[j];  // per metre of span
       double washed_total = 0;
       int last = -1;
-      const double u2 = b.ux[j] * b.ux[j] + b.uz[j] * b.uz[j];  // the strip's free stream
       for (; iw < nw && washed[iw].strip == j; ++iw) {
         const int i = ns + iw;
-        const Washed& wd = washed[iw];
-        const double kappa = wd.kappa_jet + (1 - wd.kappa_jet) * u2 / (u2 + wd.vw2);
-        const double wgt = wd.fraction * kappa;
+        const double wgt = washed[iw].weight;
         fx += wgt * (b.fx[i] - b.fx[j]);
         fz += wgt * (b.fz[i] - b.fz[j]);
         m += wgt * (b.m[i] - b.m[j]);

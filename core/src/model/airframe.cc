@@ -154,6 +154,10 @@ void Airframe::Visit(ParamVisitor& v) {
   v.Rule(mass.cg_from_le < wing.root_chord, "mass.cg_from_le", "CG must lie on the root chord");
 }
 
+double TrimThrustPerRotor(const Airframe& a) {
+  return std::min(0.5 * a.mass.mass * kGravity, a.rotor.max_thrust());
+}
+
 double ThrustFromPprz(const RotorParams& r, double x) {
   x = std::clamp(x, 0.0, r.pprz_max);
   return r.k1 * x * x + r.k2 * x + r.k3;

@@ -220,8 +220,7 @@ FlightResult RunFlight(const SimConfig& config, const Scenario& sc, std::uint64_
     ic.actuators = {0, 0, 0, 0, 0, 0};
   } else {
     ic = HoverAt(sc.start_W, sc.start_yaw);
-    // Half the weight per rotor, within what a rotor can give (an overweight airframe starts at full thrust).
-    const double t = std::min(0.5 * config.airframe.mass.mass * kGravity, config.airframe.rotor.max_thrust());
+    const double t = TrimThrustPerRotor(config.airframe);
     ic.actuators = {0, 0, t, t, 0, 0};
   }
   sim.Reset(seed, ic);

@@ -104,6 +104,10 @@ double ThrustFromPprz(const RotorParams& r, double x);
 // Inverse of ThrustFromPprz, clamped to [0, pprz_max].
 double PprzFromThrust(const RotorParams& r, double thrust);
 
+// Static thrust (N) per rotor that carries the weight, within the rotor's range (an airframe too
+// heavy for its rotors gets their maximum).
+double TrimThrustPerRotor(const Airframe& a);
+
 // Inertia of a component breakdown (point masses + a planform lamina), about the CG.
 struct InertiaBreakdown {
   double mass = 0;             // kg, total
