@@ -307,10 +307,10 @@ TEST(Aero, ElevonTurnsTheAttachedFlowAndMovesTheStallByItsShare) {
 // Past the stall the section is two flat plates: the fixed part at the flow
 // angle and the elevon (chord ratio E) turned by d = flap_shift / tau(E),
 // each with the normal force cd_max sin(its angle to the flow) along its own
-// normal, the elevon's at its mid-chord. Reference: the elevon plate's force
-// from vectors (flow direction, plate direction), its change over the
-// undeflected plate, projected on the lift and drag directions and taken
-// about c/4. At 70-150 deg and -150 to -70 deg (flow on either face, from
+// normal, the elevon's at its own mid-chord (on the deflected elevon). Reference: the elevon
+// plate's force from vectors (flow direction, plate direction) and its moment
+// about c/4 as r x F with r from the hinge along the plate, less those of the
+// undeflected plate, projected on the lift and drag directions. At 70-150 deg and -150 to -70 deg (flow on either face, from
 // the leading edge or, past 90 deg, from the trailing edge, where the elevon
 // is the plate's leading part) the attached weights are below 1e-5.
 TEST(Aero, SeparatedElevonIsASecondPlate) {
@@ -330,23 +330,35 @@ TEST(Aero, SeparatedElevonIsASecondPlate) {
       // with direction t (leading to trailing edge) and normal n = (-t_z, t_x) is pushed along
       // n by cd_max (u . n), the flow's normal component (sin of its angle to the plate).
       const double ux = -sa, uz = ca;
-      auto plate = [&](double d, double& fx, double& fz) {
+      // Its moment about the quarter chord (x, z) = (0, c/4), per q c^2: the force at the plate's
+      // mid-chord r = hinge (0, 1 - E) + (E / 2) t, M_y = (r - c/4) x F.
+      auto plate = [&](double d, double& fx, double& fz, double& my) {
         const double tx = std::sin(d), tz = std::cos(d);  // the elevon turned by d (more lift for d > 0)
         const double nx = -tz, nz = tx;
         const double un = ux * nx + uz * nz;
         fx = E * p.cd_max * un * nx;
         fz = E * p.cd_max * un * nz;
+        const double rx = 0.5 * E * tx, rz = 1 - E + 0.5 * E * tz - 0.25;
+        my = rz * fx - rx * fz;
       };
-      double fx1, fz1, fx0, fz0;
-      plate(shift / tau, fx1, fz1);
-      plate(0.0, fx0, fz0);
+      double fx1, fz1, m1, fx0, fz0, m0;
+      plate(shift / tau, fx1, fz1, m1);
+      plate(0.0, fx0, fz0, m0);
       const double dfx = fx1 - fx0, dfz = fz1 - fz0;
       // lift along (-ca, -sa), drag along (-sa, ca) in (x_B, z_B)
       const double dcl = -ca * dfx - sa * dfz, dcd = -sa * dfx + ca * dfz;
-      const double dcm = (1 - 0.5 * E - 0.25) * dfx;  // about c/4, the force at (1 - E/2) c
+      const double dcm = m1 - m0;
       EXPECT_NEAR(c.cl - c0.cl, dcl, 1e-5) << al << " " << shift;
       EXPECT_NEAR(c.cd - c0.cd, dcd, 1e-5) << al << " " << shift;
       EXPECT_NEAR(c.cm - c0.cm, dcm, 1e-5) << al << " " << shift;
+      // A strip the elevon covers on the span fraction f (its shift the span average f x shift):
+      // f of the covered section plus 1 - f of the bare one, the plate turned by the whole angle.
+      for (double f : {0.3, 0.7}) {
+        const SectionCoefficients cf = SectionFast(k, ca, sa, f * shift, f);
+        EXPECT_NEAR(cf.cl, f * c.cl + (1 - f) * c0.cl, 1e-5) << al << " " << shift << " " << f;
+        EXPECT_NEAR(cf.cd, f * c.cd + (1 - f) * c0.cd, 1e-5) << al << " " << shift << " " << f;
+        EXPECT_NEAR(cf.cm, f * c.cm + (1 - f) * c0.cm, 1e-5) << al << " " << shift << " " << f;
+      }
     }
   }
   // Continuous over the whole circle for any elevon (no jump between the branches).
@@ -356,6 +368,73 @@ TEST(Aero, SeparatedElevonIsASecondPlate) {
       const SectionCoefficients c = SectionFast(k, std::cos(al), std::sin(al), shift);
       ASSERT_LT(std::abs(c.cl - prev), 2e-3) << al << " " << shift;
       prev = c.cl;
+    }
+  }
+}
+
+// Each attached branch's lift, a half-angle tangent of the flap-turned angle,
+// has a pole (180 deg forward, 0 reversed) that its stall weight, taken at an
+// angle the elevon turns by only flap_stall_shift of its shift, does not
+// reach: without a bound there, a small flap_stall_shift gave drag spikes of
+// up to 1e11 at the turned poles. Over the allowed flap_stall_shift and
+// reversed_flap_factor (0..1), stall angles 2-40 deg, and shifts up to what
+// the largest flap efficiency and travel give (1.5 x 90 deg x tau), the flow
+// placed at 1e-9..0.1 rad on either side of a turned pole: the section's drag
+// stays within the flat plate's and its lift within the attached peak's
+// bound. (The angle placing the turned angle there solves a + shift(a) = pole
+// with the elevon's loss of effect in reversed flow restated here.)
+TEST(Aero, AttachedBranchesStayBoundedAtTheirPoles) {
+  const double a = 3.66, ar = 3.5, E = 0.25;
+  const double max_shift = FlapTau(E) * 1.5 * 0.5 * kPi;
+  double worst_cd = -1e9, worst_cl = 0;
+  for (double stall_deg : {2.0, 12.0, 40.0}) {
+    for (double kappa = 0.0; kappa <= 1.0001; kappa += 0.1) {
+      for (double rev : {0.0, 0.5, 1.0}) {
+        AeroParams p;
+        p.flap_stall_shift = kappa;
+        p.reversed_flap_factor = rev;
+        p.stall_angle = stall_deg * kDegToRad;
+        const SectionConstants k(p, a, ar, FlapMomentRatio(E), E);
+        for (double shift = -max_shift; shift <= max_shift + 1e-9; shift += max_shift / 8) {
+          for (double pole : {kPi, -kPi, 0.0}) {
+            for (double eps = 0.1; eps > 1e-9; eps /= 3) {
+              for (int side : {-1, 1}) {
+                double al = pole;
+                for (int it = 0; it < 60; ++it) {
+                  const double fwd = 0.5 * (1 + std::cos(al));
+                  al = pole + side * eps - shift * (fwd + (1 - fwd) * rev);
+                }
+                const SectionCoefficients c = SectionFast(k, std::cos(al), std::sin(al), shift);
+                ASSERT_TRUE(std::isfinite(c.cl) && std::isfinite(c.cd) && std::isfinite(c.cm));
+                // Bounds: the attached lift at the stall angle turned by the largest shift, and
+                // the flat plate (with its elevon plate) plus that lift's induced drag.
+                const double cl_bound = 2 * a * std::tan(0.5 * (p.stall_angle + max_shift)) + p.cd_max;
+                const double cd_bound = p.cd0 + p.cd_max * (1 + E) + cl_bound * cl_bound / (kPi * p.oswald * ar);
+                worst_cd = std::max(worst_cd, c.cd - cd_bound);
+                worst_cl = std::max(worst_cl, std::abs(c.cl) - cl_bound);
+                EXPECT_LE(c.cd, cd_bound) << stall_deg << " " << kappa << " " << rev << " " << shift << " " << al;
+                EXPECT_LE(std::abs(c.cl), cl_bound) << stall_deg << " " << kappa << " " << rev << " " << shift;
+              }
+            }
+          }
+        }
+      }
+    }
+  }
+  // The default stall exponent leaves no trace of a branch near its turned pole at the
+  // default stall angle: drag there is the flat plate's (the poles lie at 0 and 180 deg
+  // of the turned angle, where the plate's normal force is small).
+  for (double kappa : {0.0, 0.3, 0.6}) {
+    AeroParams p;
+    p.flap_stall_shift = kappa;
+    p.reversed_flap_factor = 1.0;
+    const SectionConstants k(p, a, ar, FlapMomentRatio(E), E);
+    for (double shift : {-0.55, -0.335, 0.335, 0.55}) {
+      for (double eps = 0.03; eps > 1e-9; eps /= 3) {
+        const double al = kPi - eps - shift;  // the turned angle kPi - eps (rev = 1: the full shift)
+        const SectionCoefficients c = SectionFast(k, std::cos(al), std::sin(al), shift);
+        EXPECT_LT(c.cd, p.cd0 + p.cd_max * (1 + E) * std::abs(std::sin(al)) + 1e-3) << kappa << " " << shift << " " << eps;
+      }
     }
   }
 }
@@ -528,7 +607,8 @@ TEST(Aero, WingWrenchIsTheSumOfItsSections) {
             std::max(0.0, std::min(y1, a.wing.elevon_y_outer) - std::max(y0, a.wing.elevon_y_inner)) / width;
         const double shift = -FlapTau(E) * a.aero.flap_efficiency * (side == 0 ? c.elevon_L : c.elevon_R) * in_elevon;
         const double alpha = std::atan2(-flow.x(), flow.z());
-        const SectionCoefficients sc = Section(a.aero, m.lift_slope(), ar, alpha, shift, FlapMomentRatio(E), E);
+        const SectionCoefficients sc =
+            Section(a.aero, m.lift_slope(), ar, alpha, shift, FlapMomentRatio(E), E, in_elevon);
         const double q = 0.5 * a.aero.air_density * (flow.x() * flow.x() + flow.z() * flow.z());
         const Vector3d lift_dir(-std::cos(alpha), 0, -std::sin(alpha)), drag_dir(-std::sin(alpha), 0, std::cos(alpha));
         const Vector3d f = q * chord * width * (sc.cl * lift_dir + sc.cd * drag_dir);

@@ -19,10 +19,10 @@ double FlapMomentRatio(double E) {
 }
 
 SectionCoefficients Section(const AeroParams& p, double a, double ar, double alpha, double flap_shift,
-                            double flap_moment_ratio, double elevon_chord_ratio) {
+                            double flap_moment_ratio, double elevon_chord_ratio, double elevon_fraction) {
   alpha = WrapPi(alpha);
   return SectionFast(SectionConstants(p, a, ar, flap_moment_ratio, elevon_chord_ratio), std::cos(alpha),
-                     std::sin(alpha), flap_shift);
+                     std::sin(alpha), flap_shift, elevon_fraction);
 }
 
 SectionConstants::SectionConstants(const AeroParams& p, double lift_slope, double aspect_ratio,
@@ -106,11 +106,12 @@ double EffectiveShift(const SectionConstants& k, double ca, double flap_shift) {
 // of effective shift `shift`: the attached branches at the flap-rotated angle
 // (cosine cae, sine sae), weighted at the angle turned by flap_stall_shift of
 // the shift (cosine caw); the separated branch from the flat plate at alpha
-// plus the elevon's plate turned by d (cosine cd, sine sd). Branch-free
-// (selects only), so that loops over it vectorise.
+// plus the elevon's plate turned by d (cosine cd, sine sd) on the span
+// fraction pf of the section it covers. Branch-free (selects only), so that
+// loops over it vectorise.
 template <int HE>
 SectionCoefficients SectionRotated(const SectionConstants& k, double ca, double sa, double cae, double sae,
-                                   double caw, double cd, double sd, double shift) {
+                                   double caw, double cd, double sd, double pf, double shift) {
   constexpr double kTiny = 1e-12;
   const double one_p = 1 + cae, one_m = 1 - cae;
   const double one_pw = 1 + caw, one_mw = 1 - caw;
@@ -122,22 +123,38 @@ SectionCoefficients SectionRotated(const SectionConstants& k, double ca, double 
   const double inv_m = is_back * (1.0 / std::max(one_m, kTiny));
   const double inv_pw = w_front * (1.0 / std::max(one_pw, kTiny));
   const double inv_mw = w_back * (1.0 / std::max(one_mw, kTiny));
+  // Each attached branch's lift is a half-angle tangent of the turned angle,
+  // with a pole where that angle is 180 deg (forward) or 0 (reversed), and is
+  // weighted at the stall's angle, which the elevon turns less: with a small
+  // flap_stall_shift the weight no longer vanishes at the pole, and the
+  // branch's lift and induced drag there would not be bounded. The tangent is
+  // capped at that of 89 deg (the turned angle within 2 deg of the pole),
+  // where the weight at any allowed stall angle and deflection leaves no
+  // trace of the branch (Aero.AttachedBranchesStayBoundedAtTheirPoles).
+  constexpr double kTanCap = 57.289961630759144;  // tan(89 deg)
   // Forward attached branch.
   const double wf = w_front * BlendWeight<HE>(one_mw * inv_pw, k.inv_stall_t2, k.half_exponent);
-  const double cl_f = k.a * 2 * sae * inv_p;
+  const double cl_f = k.a * 2 * std::clamp(sae * inv_p, -kTanCap, kTanCap);
   // Reversed attached branch (trailing edge first), angle from the reversed chord.
   const double wr = w_back * ((1 - wf) * BlendWeight<HE>(one_pw * inv_mw, k.inv_rev_stall_t2, k.half_exponent));
-  const double cl_r = -k.rev_lift * k.a * 2 * sae * inv_m;
+  const double cl_r = -k.rev_lift * k.a * 2 * std::clamp(sae * inv_m, -kTanCap, kTanCap);
   // Separated branch: the flat plate at alpha (normal force (cd_max + cd0) sin alpha, centre of
   // pressure c/4 -> c/2 -> 3c/4) and the elevon as a second plate: its normal force changes from
-  // E cd_max sin(alpha) along the wing normal to E cd_max sin(alpha + d) along its own, at its
-  // mid-chord (1 - E/2) c. Force increment (fx, fz along x_B, z_B, per q c) -> lift, drag.
+  // E cd_max sin(alpha) along the wing normal, at the mid-chord (1 - E/2) c of the undeflected
+  // elevon, to E cd_max sin(alpha + d) along its own normal, at its own mid-chord, E c / 2 from
+  // the hinge along the deflected elevon: (x, z) = (E/2 sin d, 1 - E + E/2 cos d) c; on the
+  // span fraction pf the elevon covers. Force increment (fx, fz along x_B, z_B, per q c) ->
+  // lift, drag; moment about c/4: z fx - x fz.
   const double wp = 1 - wf - wr;
   const double s_ad = sa * cd + ca * sd;
-  const double ex = k.elevon_chord * k.cd_max * (sa - s_ad * cd), ez = k.elevon_chord * k.cd_max * s_ad * sd;
+  const double e_plate = pf * k.elevon_chord * k.cd_max;
+  const double f1 = e_plate * s_ad;  // the deflected elevon's normal force
+  const double ex = e_plate * sa - f1 * cd, ez = f1 * sd;
   const double cl_p = k.cd_max * sa * ca - ca * ex - sa * ez;
   const double cd_p = k.cd0 + k.cd_max * sa * sa - sa * ex + ca * ez;
-  const double cm_p = -(k.cd_max + k.cd0) * sa * (0.25 - 0.25 * ca) + (0.75 - 0.5 * k.elevon_chord) * ex;
+  const double he = 0.5 * k.elevon_chord;
+  const double cm_p = -(k.cd_max + k.cd0) * sa * (0.25 - 0.25 * ca) + (0.75 - he) * ex -
+                      he * ((cd - 1) * f1 * cd + sd * ez);
 
   SectionCoefficients c;
   const double cl_a = wf * cl_f + wr * cl_r;
@@ -158,12 +175,16 @@ SectionCoefficients SectionRotated(const SectionConstants& k, double ca, double 
 struct SectionBatch {
   static constexpr int kMaxJobs = 3 * 2 * 64;  // every strip (strips_per_half <= 64) free + in two slipstreams
 
-  // flow_x, flow_z: the flow at the mid-chord (the pitch rate's change of it along the chord: Evaluate).
-  void Set(int i, double flow_x, double flow_z, double flap, double c) {
+  // flow_x, flow_z: the flow at the mid-chord (the pitch rate's change of it along the chord:
+  // Evaluate); flap: the strip's flap shift (span-averaged over the strip: fraction x the
+  // covered part's), fraction: the span fraction of the strip the elevon covers.
+  void Set(int i, double flow_x, double flow_z, double flap, double c, double fraction) {
     ux[i] = flow_x;
     uz[i] = flow_z;
     flap_shift[i] = flap;
     chord[i] = c;
+    plate_fraction[i] = fraction;
+    inv_fraction[i] = fraction > 0 ? 1.0 / fraction : 0.0;
   }
 
   // Force (fx, fz along x_B, z_B) and pitching moment about the quarter chord
@@ -194,10 +215,10 @@ struct SectionBatch {
       sae[i] = sa[i] * cs[i] + ca[i] * ss[i];
     }
     // The stall's angle (the flow turned by flap_stall_shift of the shift) and the
-    // separated elevon plate's angle, the same way.
+    // separated elevon plate's angle (that of the covered part), the same way.
     for (int i = 0; i < n; ++i) {
       ws[i] = k.stall_shift * shift[i];
-      dp[i] = k.inv_tau * flap_shift[i];
+      dp[i] = k.inv_tau * flap_shift[i] * inv_fraction[i];
     }
     for (int i = 0; i < n; ++i) {
       FlapSinCosSeries(ws[i], sws[i], cws[i]);
@@ -240,6 +261,7 @@ struct SectionBatch {
   }
 
   double ux[kMaxJobs], uz[kMaxJobs], flap_shift[kMaxJobs], chord[kMaxJobs];  // inputs
+  double plate_fraction[kMaxJobs], inv_fraction[kMaxJobs];
   double fx[kMaxJobs], fz[kMaxJobs], m[kMaxJobs], q[kMaxJobs];               // outputs
 
  private:
@@ -247,7 +269,7 @@ struct SectionBatch {
   void Forces(const SectionConstants& k, int n) {
     for (int i = 0; i < n; ++i) {
       const SectionCoefficients c =
-          SectionRotated<HE>(k, ca[i], sa[i], cae[i], sae[i], caw[i], cd[i], sd[i], shift[i]);
+          SectionRotated<HE>(k, ca[i], sa[i], cae[i], sae[i], caw[i], cd[i], sd[i], plate_fraction[i], shift[i]);
       // Drag along the flow (-sa, 0, ca), lift normal to it (-ca, 0, -sa).
       const double qc = q[i] * chord[i];
       fx[i] = qc * (c.cl * -ca[i] + c.cd * -sa[i]);
@@ -267,13 +289,15 @@ struct SectionBatch {
 // forward attached branch vanishes in reversed flow (and vice versa) without
 // any atan2 in the inner loop. The linear lift a * alpha becomes a * 2 tan(alpha/2)
 // (0.4 % more than linear at the 12 deg stall angle).
-SectionCoefficients SectionFast(const SectionConstants& k, double ca, double sa, double flap_shift) {
+SectionCoefficients SectionFast(const SectionConstants& k, double ca, double sa, double flap_shift,
+                                double elevon_fraction) {
   const double shift = EffectiveShift(k, ca, flap_shift);
   double ss, cs, sws, cws, sd, cd;
   FlapSinCos(shift, ss, cs);
   FlapSinCos(k.stall_shift * shift, sws, cws);
-  FlapSinCos(k.inv_tau * flap_shift, sd, cd);
-  return SectionRotated<0>(k, ca, sa, ca * cs - sa * ss, sa * cs + ca * ss, ca * cws - sa * sws, cd, sd, shift);
+  FlapSinCos(k.inv_tau * flap_shift * (elevon_fraction > 0 ? 1.0 / elevon_fraction : 0.0), sd, cd);
+  return SectionRotated<0>(k, ca, sa, ca * cs - sa * ss, sa * cs + ca * ss, ca * cws - sa * sws, cd, sd,
+                           elevon_fraction, shift);
 }
 
 double InducedVelocity(double T, double rho, double A, double v_ax, double v_edge) {
@@ -537,7 +561,7 @@ Wrench AeroModel::Compute(const BodyState& body, const ActuatorVector& act, cons
       const double elevon = s.y < 0 ? act[kElevonL] : act[kElevonR];
       // Upward deflection reduces lift: negative angle shift.
       const double shift = -flap_tau_ * ap.flap_efficiency * elevon * s.elevon_fraction;
-      b.Set(j, ux, uz, shift, s.chord);
+      b.Set(j, ux, uz, shift, s.chord, s.elevon_fraction);
       if (!opt.propwash) continue;
       for (int k = 0; k < 2; ++k) {
         const Wash& wk = wash[k];
@@ -558,7 +582,7 @@ Wrench AeroModel::Compute(const BodyState& body, const ActuatorVector& act, cons
         const double u2 = ux * ux + uz * uz;
         const double vw2 = g * g * v_s * v_s;
         const double kappa = kappa_jet + (1 - kappa_jet) * u2 / (u2 + vw2);
-        b.Set(ns + nw, ux + gv * wk.dir_B.x(), uz + gv * wk.dir_B.z(), shift, s.chord);
+        b.Set(ns + nw, ux + gv * wk.dir_B.x(), uz + gv * wk.dir_B.z(), shift, s.chord, s.elevon_fraction);
         washed[nw++] = {j, f_span_frac, f_span_frac * kappa};
         if (diag) diag->rotors[k].wash_radius = Rs;
       }

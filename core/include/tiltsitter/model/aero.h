@@ -24,15 +24,17 @@ struct SectionCoefficients {
 // Full-envelope NACA0012 section at angle of attack alpha (rad, any value,
 // wrapped to (-pi, pi]); flap_shift (rad) is the effective angle change of a
 // deflected elevon (positive = more lift) before flow-direction weighting:
-// -tau(E) * flap_efficiency * deflection on a strip the elevon covers. In the
+// -tau(E) * flap_efficiency * deflection * f on a strip whose span fraction f
+// the elevon covers (elevon_fraction; 1: a section with the elevon). In the
 // attached branches the elevon turns the section's flow angle by that shift
 // (thin-airfoil theory) and moves the stall by flap_stall_shift of it; past
 // the stall the section is two flat plates, the fixed part at the flow angle
-// and the elevon (chord ratio E) turned by flap_shift / tau(E), each with its
-// own normal force, the elevon's at its mid-chord.
+// and, on the fraction f, the elevon (chord ratio E) turned by
+// flap_shift / (tau(E) f), each with its own normal force, the elevon's at
+// its own mid-chord.
 SectionCoefficients Section(const AeroParams& p, double lift_slope, double aspect_ratio,
                             double alpha, double flap_shift, double flap_moment_ratio,
-                            double elevon_chord_ratio);
+                            double elevon_chord_ratio, double elevon_fraction = 1.0);
 
 // Per-airframe constants of the section model, precomputed once.
 struct SectionConstants {
@@ -47,7 +49,8 @@ struct SectionConstants {
   int half_exponent = 4;
 };
 // Same as Section() from the cosine and sine of the angle of attack (no trigonometry inside but the flap's).
-SectionCoefficients SectionFast(const SectionConstants& k, double cos_alpha, double sin_alpha, double flap_shift);
+SectionCoefficients SectionFast(const SectionConstants& k, double cos_alpha, double sin_alpha, double flap_shift,
+                                double elevon_fraction = 1.0);
 
 // Thin-airfoil flap effectiveness tau (dalpha/ddelta) for a flap chord ratio E.
 double FlapTau(double chord_ratio);
