@@ -741,7 +741,7 @@ class ClimbDescent(Experiment):
                     "hover margin in wind is the difference of two opposing moments, the wing's and the rotors' "
                     "H-force, whose coefficient is an estimate (docs/model.md, seeds 1-5: with "
                     "rotor.h_force_coeff 0.5 the E completes 4/5, two of them after saturating and straying "
-                    "17-23 m, with 1.0 every seed within 0.2 m, with 1.5 every seed, saturating 61-83 % of the "
+                    "18-24 m, with 1.0 every seed within 0.2 m, with 1.5 every seed, saturating 60-81 % of the "
                     "flight and within 2.4 m of the path; on the elevon model before d5da7fd the slipstream's "
                     "momentum-turning factor x1.43 made it complete every seed and the washed flap x2 saturate, "
                     "drift 6.5-8.9 m and recover on 2 of 5, but both break the tilt's hover yaw or the cruise "
