@@ -361,6 +361,14 @@ TEST(Aero, SeparatedElevonIsASecondPlate) {
       }
     }
   }
+  // A vanishing covered fraction leaves the bare section (a subnormal one gave 0 x inf = NaN).
+  for (double f : {0.0, 1e-309, 1e-320}) {
+    const SectionCoefficients c = SectionFast(k, std::cos(1.2), std::sin(1.2), 0.0, f);
+    const SectionCoefficients bare = SectionFast(k, std::cos(1.2), std::sin(1.2), 0.0);
+    EXPECT_EQ(c.cl, bare.cl) << f;
+    EXPECT_EQ(c.cd, bare.cd) << f;
+    EXPECT_EQ(c.cm, bare.cm) << f;
+  }
   // Continuous over the whole circle for any elevon (no jump between the branches).
   for (double shift : {-0.34, 0.0, 0.21}) {
     double prev = SectionFast(k, std::cos(-kPi), std::sin(-kPi), shift).cl;

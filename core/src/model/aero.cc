@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "tiltsitter/math/rotation.h"
 
@@ -96,6 +97,10 @@ inline void FlapSinCos(double x, double& s, double& c) {
   }
 }
 
+// Smallest elevon span fraction whose plate is modelled (the smallest normal
+// double: 1 / fraction stays finite; a subnormal fraction gave 0 x inf).
+constexpr double kMinFraction = std::numeric_limits<double>::min();
+
 // The flap's effective angle shift: full with flow from the leading edge, mostly lost in reversed flow.
 double EffectiveShift(const SectionConstants& k, double ca, double flap_shift) {
   const double fwd = 0.5 * (1 + ca);
@@ -128,9 +133,12 @@ SectionCoefficients SectionRotated(const SectionConstants& k, double ca, double 
   // weighted at the stall's angle, which the elevon turns less: with a small
   // flap_stall_shift the weight no longer vanishes at the pole, and the
   // branch's lift and induced drag there would not be bounded. The tangent is
-  // capped at that of 89 deg (the turned angle within 2 deg of the pole),
-  // where the weight at any allowed stall angle and deflection leaves no
-  // trace of the branch (Aero.AttachedBranchesStayBoundedAtTheirPoles).
+  // capped at tan 89 deg (the turned angle within 2 deg of the pole): bounded
+  // (Aero.AttachedBranchesStayBoundedAtTheirPoles), but the capped lift
+  // changes sign at the pole, a jump of 2 x cap x the branch's weight there:
+  // below 1e-13 at the default blend and travel, up to 0.09 in c_l at
+  // exponent 8 and 8 / 77 at exponent 4 / 2 at the extremes of the allowed
+  // stall angles and deflections (docs/model.md, "Lift limit and turns").
   constexpr double kTanCap = 57.289961630759144;  // tan(89 deg)
   // Forward attached branch.
   const double wf = w_front * BlendWeight<HE>(one_mw * inv_pw, k.inv_stall_t2, k.half_exponent);
@@ -184,7 +192,7 @@ struct SectionBatch {
     flap_shift[i] = flap;
     chord[i] = c;
     plate_fraction[i] = fraction;
-    inv_fraction[i] = fraction > 0 ? 1.0 / fraction : 0.0;
+    inv_fraction[i] = fraction >= kMinFraction ? 1.0 / fraction : 0.0;
   }
 
   // Force (fx, fz along x_B, z_B) and pitching moment about the quarter chord
@@ -295,7 +303,7 @@ SectionCoefficients SectionFast(const SectionConstants& k, double ca, double sa,
   double ss, cs, sws, cws, sd, cd;
   FlapSinCos(shift, ss, cs);
   FlapSinCos(k.stall_shift * shift, sws, cws);
-  FlapSinCos(k.inv_tau * flap_shift * (elevon_fraction > 0 ? 1.0 / elevon_fraction : 0.0), sd, cd);
+  FlapSinCos(k.inv_tau * flap_shift * (elevon_fraction >= kMinFraction ? 1.0 / elevon_fraction : 0.0), sd, cd);
   return SectionRotated<0>(k, ca, sa, ca * cs - sa * ss, sa * cs + ca * ss, ca * cws - sa * sws, cd, sd,
                            elevon_fraction, shift);
 }
