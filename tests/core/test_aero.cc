@@ -1,6 +1,7 @@
 // Force model checks against independent computations.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -422,6 +423,47 @@ TEST(Aero, AttachedBranchesStayBoundedAtTheirPoles) {
                 worst_cl = std::max(worst_cl, std::abs(c.cl) - cl_bound);
                 EXPECT_LE(c.cd, cd_bound) << stall_deg << " " << kappa << " " << rev << " " << shift << " " << al;
                 EXPECT_LE(std::abs(c.cl), cl_bound) << stall_deg << " " << kappa << " " << rev << " " << shift;
+              }
+            }
+          }
+        }
+      }
+    }
+  }
+  // Continuous through the turned poles, also with soft blends that leave a branch a weight
+  // there: the difference across a pole vanishes with the distance from it (the tangent
+  // folded back to T^2 / u beyond T; a cap at T changed sign there, a jump of 2 T x 2a x the
+  // weight: up to 77 in c_l at exponent 2).
+  for (int ex : {2, 4, 8}) {
+    for (double stall_deg : {12.0, 40.0}) {
+      for (double kappa : {0.0, 0.5}) {
+        for (double rev : {0.5, 1.0}) {
+          AeroParams p;
+          p.stall_exponent = ex;
+          p.stall_angle = stall_deg * kDegToRad;
+          p.flap_stall_shift = kappa;
+          p.reversed_flap_factor = rev;
+          const SectionConstants k(p, a, ar, FlapMomentRatio(E), E);
+          for (double shift : {-max_shift, -0.335, 0.335, max_shift}) {
+            for (double pole : {kPi, 0.0}) {
+              auto at = [&](double offset) {
+                double al = pole;
+                for (int it = 0; it < 60; ++it) {
+                  const double fwd = 0.5 * (1 + std::cos(al));
+                  al = pole + offset - shift * (fwd + (1 - fwd) * rev);
+                }
+                return SectionFast(k, std::cos(al), std::sin(al), shift);
+              };
+              auto jump = [&](double eps) {
+                const SectionCoefficients lo = at(-eps), hi = at(eps);
+                return std::array<double, 3>{std::abs(hi.cl - lo.cl), std::abs(hi.cd - lo.cd),
+                                             std::abs(hi.cm - lo.cm)};
+              };
+              const auto j4 = jump(1e-4), j5 = jump(1e-5);
+              for (int q = 0; q < 3; ++q) {
+                EXPECT_LE(j5[q], 0.2 * j4[q] + 1e-9)
+                    << "exponent " << ex << " stall " << stall_deg << " kappa " << kappa << " rev " << rev
+                    << " shift " << shift << " pole " << pole << " coefficient " << q;
               }
             }
           }

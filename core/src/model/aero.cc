@@ -101,6 +101,16 @@ inline void FlapSinCos(double x, double& s, double& c) {
 // double: 1 / fraction stays finite; a subnormal fraction gave 0 x inf).
 constexpr double kMinFraction = std::numeric_limits<double>::min();
 
+// A half-angle tangent u as it is up to T = tan 89 deg, folded back to T^2 / u
+// beyond: continuous, at most T in magnitude, and 0 at the pole (u -> +-inf)
+// from both sides. Selects only (vectorises); NaN stays NaN.
+inline double FoldedTangent(double u) {
+  constexpr double kT = 57.289961630759144;  // tan(89 deg)
+  const bool beyond = std::abs(u) > kT;
+  const double folded = kT * kT / (beyond ? u : kT);
+  return beyond ? folded : u;
+}
+
 // The flap's effective angle shift: full with flow from the leading edge, mostly lost in reversed flow.
 double EffectiveShift(const SectionConstants& k, double ca, double flap_shift) {
   const double fwd = 0.5 * (1 + ca);
@@ -132,20 +142,16 @@ SectionCoefficients SectionRotated(const SectionConstants& k, double ca, double 
   // with a pole where that angle is 180 deg (forward) or 0 (reversed), and is
   // weighted at the stall's angle, which the elevon turns less: with a small
   // flap_stall_shift the weight no longer vanishes at the pole, and the
-  // branch's lift and induced drag there would not be bounded. The tangent is
-  // capped at tan 89 deg (the turned angle within 2 deg of the pole): bounded
-  // (Aero.AttachedBranchesStayBoundedAtTheirPoles), but the capped lift
-  // changes sign at the pole, a jump of 2 x cap x the branch's weight there:
-  // below 1e-13 at the default blend and travel, up to 0.09 in c_l at
-  // exponent 8 and 8 / 77 at exponent 4 / 2 at the extremes of the allowed
-  // stall angles and deflections (docs/model.md, "Lift limit and turns").
-  constexpr double kTanCap = 57.289961630759144;  // tan(89 deg)
+  // branch's lift and induced drag there would not be bounded. Beyond
+  // T = tan 89 deg (the turned angle within 2 deg of the pole) the tangent u
+  // is folded back to T^2 / u (FoldedTangent): bounded by T, continuous, and
+  // zero at the pole from both sides (Aero.AttachedBranchesStayBoundedAtTheirPoles).
   // Forward attached branch.
   const double wf = w_front * BlendWeight<HE>(one_mw * inv_pw, k.inv_stall_t2, k.half_exponent);
-  const double cl_f = k.a * 2 * std::clamp(sae * inv_p, -kTanCap, kTanCap);
+  const double cl_f = k.a * 2 * FoldedTangent(sae * inv_p);
   // Reversed attached branch (trailing edge first), angle from the reversed chord.
   const double wr = w_back * ((1 - wf) * BlendWeight<HE>(one_pw * inv_mw, k.inv_rev_stall_t2, k.half_exponent));
-  const double cl_r = -k.rev_lift * k.a * 2 * std::clamp(sae * inv_m, -kTanCap, kTanCap);
+  const double cl_r = -k.rev_lift * k.a * 2 * FoldedTangent(sae * inv_m);
   // Separated branch: the flat plate at alpha (normal force (cd_max + cd0) sin alpha, centre of
   // pressure c/4 -> c/2 -> 3c/4) and the elevon as a second plate: its normal force changes from
   // E cd_max sin(alpha) along the wing normal, at the mid-chord (1 - E/2) c of the undeflected
