@@ -392,6 +392,18 @@ TEST(Aero, SeparatedElevonIsASecondPlate) {
 // stays within the flat plate's and its lift within the attached peak's
 // bound. (The angle placing the turned angle there solves a + shift(a) = pole
 // with the elevon's loss of effect in reversed flow restated here.)
+// The flow angle whose flap-turned angle is `turned`: alpha + shift (fwd + (1 - fwd) rev) =
+// turned with fwd = (1 + cos alpha) / 2 (the elevon's loss of effect in reversed flow), by
+// fixed-point iteration (a contraction: |d shift / d alpha| <= |shift| (1 - rev) / 2 < 1).
+double AlphaTurnedTo(double turned, double shift, double rev) {
+  double al = turned;
+  for (int it = 0; it < 60; ++it) {
+    const double fwd = 0.5 * (1 + std::cos(al));
+    al = turned - shift * (fwd + (1 - fwd) * rev);
+  }
+  return al;
+}
+
 TEST(Aero, AttachedBranchesStayBoundedAtTheirPoles) {
   const double a = 3.66, ar = 3.5, E = 0.25;
   const double max_shift = FlapTau(E) * 1.5 * 0.5 * kPi;
@@ -408,11 +420,7 @@ TEST(Aero, AttachedBranchesStayBoundedAtTheirPoles) {
           for (double pole : {kPi, -kPi, 0.0}) {
             for (double eps = 0.1; eps > 1e-9; eps /= 3) {
               for (int side : {-1, 1}) {
-                double al = pole;
-                for (int it = 0; it < 60; ++it) {
-                  const double fwd = 0.5 * (1 + std::cos(al));
-                  al = pole + side * eps - shift * (fwd + (1 - fwd) * rev);
-                }
+                const double al = AlphaTurnedTo(pole + side * eps, shift, rev);
                 const SectionCoefficients c = SectionFast(k, std::cos(al), std::sin(al), shift);
                 ASSERT_TRUE(std::isfinite(c.cl) && std::isfinite(c.cd) && std::isfinite(c.cm));
                 // Bounds: the attached lift at the stall angle turned by the largest shift, and
@@ -447,11 +455,7 @@ TEST(Aero, AttachedBranchesStayBoundedAtTheirPoles) {
           for (double shift : {-max_shift, -0.335, 0.335, max_shift}) {
             for (double pole : {kPi, 0.0}) {
               auto at = [&](double offset) {
-                double al = pole;
-                for (int it = 0; it < 60; ++it) {
-                  const double fwd = 0.5 * (1 + std::cos(al));
-                  al = pole + offset - shift * (fwd + (1 - fwd) * rev);
-                }
+                const double al = AlphaTurnedTo(pole + offset, shift, rev);
                 return SectionFast(k, std::cos(al), std::sin(al), shift);
               };
               auto jump = [&](double eps) {

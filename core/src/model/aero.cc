@@ -13,6 +13,8 @@ double FlapTau(double E) {
   return 1.0 - (th - std::sin(th)) / kPi;
 }
 
+double ElevonFractionInverse(double f) { return f >= std::numeric_limits<double>::min() ? 1.0 / f : 0.0; }
+
 double FlapMomentRatio(double E) {
   const double th = std::acos(2 * E - 1);
   const double dcm = 0.5 * std::sin(th) * (1 - std::cos(th));  // -dCm_c/4 / ddelta
@@ -96,10 +98,6 @@ inline void FlapSinCos(double x, double& s, double& c) {
     c = std::cos(x);
   }
 }
-
-// Smallest elevon span fraction whose plate is modelled (the smallest normal
-// double: 1 / fraction stays finite; a subnormal fraction gave 0 x inf).
-constexpr double kMinFraction = std::numeric_limits<double>::min();
 
 // A half-angle tangent u as it is up to T = tan 89 deg, folded back to T^2 / u
 // beyond: continuous, at most T in magnitude, and 0 at the pole (u -> +-inf)
@@ -191,14 +189,15 @@ struct SectionBatch {
 
   // flow_x, flow_z: the flow at the mid-chord (the pitch rate's change of it along the chord:
   // Evaluate); flap: the strip's flap shift (span-averaged over the strip: fraction x the
-  // covered part's), fraction: the span fraction of the strip the elevon covers.
-  void Set(int i, double flow_x, double flow_z, double flap, double c, double fraction) {
+  // covered part's), fraction: the span fraction of the strip the elevon covers, inv_fraction
+  // its ElevonFractionInverse (a strip constant).
+  void Set(int i, double flow_x, double flow_z, double flap, double c, double fraction, double inv_fraction_) {
     ux[i] = flow_x;
     uz[i] = flow_z;
     flap_shift[i] = flap;
     chord[i] = c;
     plate_fraction[i] = fraction;
-    inv_fraction[i] = fraction >= kMinFraction ? 1.0 / fraction : 0.0;
+    inv_fraction[i] = inv_fraction_;
   }
 
   // Force (fx, fz along x_B, z_B) and pitching moment about the quarter chord
@@ -309,7 +308,7 @@ SectionCoefficients SectionFast(const SectionConstants& k, double ca, double sa,
   double ss, cs, sws, cws, sd, cd;
   FlapSinCos(shift, ss, cs);
   FlapSinCos(k.stall_shift * shift, sws, cws);
-  FlapSinCos(k.inv_tau * flap_shift * (elevon_fraction >= kMinFraction ? 1.0 / elevon_fraction : 0.0), sd, cd);
+  FlapSinCos(k.inv_tau * flap_shift * ElevonFractionInverse(elevon_fraction), sd, cd);
   return SectionRotated<0>(k, ca, sa, ca * cs - sa * ss, sa * cs + ca * ss, ca * cws - sa * sws, cd, sd,
                            elevon_fraction, shift);
 }
@@ -405,6 +404,7 @@ AeroModel::AeroModel(const Airframe& a) : a_(a) {
       s.z_mid = z_le + 0.5 * s.chord;
       const double ov = std::max(0.0, std::min(y1, a.wing.elevon_y_outer) - std::max(y0, a.wing.elevon_y_inner));
       s.elevon_fraction = ov / s.width;
+      s.inv_elevon_fraction = ElevonFractionInverse(s.elevon_fraction);
       strips_.push_back(s);
     }
   }
@@ -575,7 +575,7 @@ Wrench AeroModel::Compute(const BodyState& body, const ActuatorVector& act, cons
       const double elevon = s.y < 0 ? act[kElevonL] : act[kElevonR];
       // Upward deflection reduces lift: negative angle shift.
       const double shift = -flap_tau_ * ap.flap_efficiency * elevon * s.elevon_fraction;
-      b.Set(j, ux, uz, shift, s.chord, s.elevon_fraction);
+      b.Set(j, ux, uz, shift, s.chord, s.elevon_fraction, s.inv_elevon_fraction);
       if (!opt.propwash) continue;
       for (int k = 0; k < 2; ++k) {
         const Wash& wk = wash[k];
@@ -596,7 +596,8 @@ Wrench AeroModel::Compute(const BodyState& body, const ActuatorVector& act, cons
         const double u2 = ux * ux + uz * uz;
         const double vw2 = g * g * v_s * v_s;
         const double kappa = kappa_jet + (1 - kappa_jet) * u2 / (u2 + vw2);
-        b.Set(ns + nw, ux + gv * wk.dir_B.x(), uz + gv * wk.dir_B.z(), shift, s.chord, s.elevon_fraction);
+        b.Set(ns + nw, ux + gv * wk.dir_B.x(), uz + gv * wk.dir_B.z(), shift, s.chord, s.elevon_fraction,
+              s.inv_elevon_fraction);
         washed[nw++] = {j, f_span_frac, f_span_frac * kappa};
         if (diag) diag->rotors[k].wash_radius = Rs;
       }

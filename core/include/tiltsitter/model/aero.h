@@ -52,6 +52,10 @@ struct SectionConstants {
 SectionCoefficients SectionFast(const SectionConstants& k, double cos_alpha, double sin_alpha, double flap_shift,
                                 double elevon_fraction = 1.0);
 
+// 1 / f for an elevon span fraction f, 0 for f below the smallest normal double (no plate;
+// a subnormal f would give 0 x inf).
+double ElevonFractionInverse(double elevon_fraction);
+
 // Thin-airfoil flap effectiveness tau (dalpha/ddelta) for a flap chord ratio E.
 double FlapTau(double chord_ratio);
 // Thin-airfoil ratio -dCm_c/4 / dCl of a flap deflection (lift increment's centre of pressure aft of c/4, in chords).
@@ -124,6 +128,7 @@ class AeroModel {
  private:
   struct Strip {
     double y, width, chord, z_qc, z_mid, elevon_fraction;
+    double inv_elevon_fraction;  // ElevonFractionInverse(elevon_fraction), precomputed for the batch
   };
   Airframe a_;
   std::vector<Strip> strips_;
