@@ -508,8 +508,14 @@ class Mission(Experiment):
     def seeds(self):
         return [1] if self.quick else [1, 2, 3]
 
+    def stat_seeds(self):
+        """Seeds of the saturation statistics (full run): the paper flew once; one seed's short
+        saturations come and go with the gusts, so the report also gives their distribution."""
+        return [] if self.quick else list(range(20))
+
     def flights(self):
-        return [Flight("mission", "tre", "paper_outdoor", s) for s in self.seeds()]
+        return [Flight("mission", "tre", "paper_outdoor", s)
+                for s in dict.fromkeys(self.seeds() + self.stat_seeds())]
 
     def analyse(self, results, out, params):
         from . import plots
@@ -608,6 +614,15 @@ class Mission(Experiment):
                                 + ". The paper does not give its turns or plan at this detail.") + stall_txt,
                       _mean(sat)),
         ]
+        stat = [results[Flight("mission", "tre", "paper_outdoor", s).key]["summary"] for s in self.stat_seeds()]
+        if stat:
+            st_sat = [x["saturation_fraction"]["any"] for x in stat]
+            st_ok = sum(x["success"] for x in stat)
+            rows.append(Row(self.name, f"actuator saturation over seeds {self.stat_seeds()[0]}-"
+                            f"{self.stat_seeds()[-1]} (flights without any)", "- (one flight: none)",
+                            f"none on {sum(v == 0.0 for v in st_sat)}/{len(stat)}; {100 * _mean(st_sat):.3f} % of "
+                            f"control steps on average, at most {100 * max(st_sat):.2f} %; completed "
+                            f"{st_ok}/{len(stat)}", INFO))
         r0 = rs[0]
         plots.track(r0["log"], out / "mission_track.png")
         plots.attitude(r0["log"], out / "mission_attitude.png")
@@ -622,7 +637,10 @@ class Mission(Experiment):
                           for s, r in zip(self.seeds(), rs)],
                 "saturation_episodes": episodes, "longest_saturation_s": longest,
                 "angle_of_attack_before_saturation_deg": pre_aoa,
-                "past_stall_fraction_above_12_mps": fwd_stalled / max(fwd_n, 1)}
+                "past_stall_fraction_above_12_mps": fwd_stalled / max(fwd_n, 1),
+                "statistics_seeds": [{"seed": sd, "success": x["success"],
+                                      "saturation_fraction": x["saturation_fraction"]["any"]}
+                                     for sd, x in zip(self.stat_seeds(), stat)]}
         return rows, figs, data
 
 

@@ -250,3 +250,28 @@ def test_elevon_moment_at_its_limit(tmp_path):
     p.write_text("[aero]\nstall_angle_deg = 40.0\n")
     frac_late, peak_late, _ = rp._elevon_moment_limit(str(p))
     assert frac_late > 0.95 and peak_late == pytest.approx(limit)
+
+
+def test_mission_statistics_over_twenty_seeds(tmp_path):
+    """The full run also flies the mission on seeds 0-19 and reports how many saturate at all."""
+    assert [f.seed for f in rp.Mission(True).flights()] == [1]
+    seeds = [f.seed for f in rp.Mission(False).flights()]
+    assert sorted(seeds) == list(range(20)) and len(set(seeds)) == len(seeds)  # report seeds 1-3 among them
+    out = tmp_path / "mission"
+    r = run("reproduce", "mission", "--jobs", "2", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    m = json.loads((out / "metrics.json").read_text())
+    exp = m["experiments"]["mission"]
+    stats = exp["data"]["statistics_seeds"]
+    assert [s["seed"] for s in stats] == list(range(20))
+    row = rows_of(m, "mission")["actuator saturation over seeds 0-19 (flights without any)"]
+    assert row["verdict"] == rp.INFO
+    clean = sum(s["saturation_fraction"] == 0.0 for s in stats)
+    assert row["ours"].startswith(f"none on {clean}/20;")
+    assert f"completed {sum(s['success'] for s in stats)}/20" in row["ours"]
+    # The report's seeds are flown once: their summaries are the statistics' own.
+    by_seed = {s["seed"]: s for s in exp["data"]["seeds"]}
+    for s in stats:
+        if s["seed"] in by_seed:
+            assert by_seed[s["seed"]]["saturation_fraction"]["any"] == s["saturation_fraction"]
+    assert all(s["success"] for s in stats)  # the mission completes on every seed (docs/control.md)

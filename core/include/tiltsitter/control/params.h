@@ -76,7 +76,7 @@ struct GuidanceParams {
   double max_roll = 45.0 * kDegToRad;   // rad
   double max_pitch_up = 25.0 * kDegToRad;    // rad, most positive pitch (backwards)
   double max_pitch_down = -120.0 * kDegToRad; // rad, most negative pitch (nose forward)
-  double min_spec_thrust = 4.0;  // m/s^2, lower limit on commanded specific thrust (keeps differential-thrust heading authority in cruise)
+  double min_spec_thrust = 5.0;  // m/s^2, lower limit on commanded specific thrust: about the cruise trim (16 m/s), so cruise keeps its differential-thrust heading authority
   double max_spec_thrust = 25.0; // m/s^2
   double fwd_airspeed = 8.0;    // m/s, above: heading follows the velocity (coordinated)
   double max_accel_h = 6.0;     // m/s^2, horizontal acceleration reference limit
