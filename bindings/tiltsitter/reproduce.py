@@ -503,7 +503,8 @@ class Mission(Experiment):
     title = "Full-envelope autonomous flight"
     paper_ref = "Sec. V-B, Figs. 10-11"
     description = ("Scenario mission in the paper_outdoor wind: pivot take-off, climb to 15 m, transition, "
-                   "four waypoints at 16 m/s, back-transition, descent, pivot landing (TRE).")
+                   "four waypoints at 16 m/s, back-transition, descent, pivot landing (TRE). The full run also "
+                   "flies seeds 0-19 for the saturation statistics row; the figures show seed 1.")
 
     def seeds(self):
         return [1] if self.quick else [1, 2, 3]
@@ -516,6 +517,28 @@ class Mission(Experiment):
     def flights(self):
         return [Flight("mission", "tre", "paper_outdoor", s)
                 for s in dict.fromkeys(self.seeds() + self.stat_seeds())]
+
+    def _statistics(self, results):
+        """-> (rows, per-seed data) of the saturation statistics over stat_seeds() (none in quick mode)."""
+        st_seeds = self.stat_seeds()
+        stat = [results[Flight("mission", "tre", "paper_outdoor", s).key]["summary"] for s in st_seeds]
+        if not stat:
+            return [], []
+        assert st_seeds == list(range(st_seeds[0], st_seeds[-1] + 1))  # the metric names a range
+        st_sat = [x["saturation_fraction"]["any"] for x in stat]
+        st_ok = sum(x["success"] for x in stat)
+        # A flight that failed counts as not clean: its fraction covers only the steps it flew.
+        clean = sum(v == 0.0 and x["success"] for v, x in zip(st_sat, stat))
+        worst = st_seeds[int(np.argmax(st_sat))]
+        st_fails = [f"seed {sd}: {x['failure']}" for sd, x in zip(st_seeds, stat) if not x["success"]]
+        row = Row(self.name, f"actuator saturation over seeds {st_seeds[0]}-{st_seeds[-1]} (flights without any)",
+                  "- (one flight: none)",
+                  f"none on {clean}/{len(stat)}; {100 * _mean(st_sat):.3f} % of the in-flight control steps (mean "
+                  f"over flights), at most {100 * max(st_sat):.3f} % (seed {worst}); completed {st_ok}/{len(stat)}",
+                  INFO, ("Failed, counted as not clean: " + "; ".join(st_fails) + ".") if st_fails else "")
+        data = [{"seed": sd, "success": x["success"], "failure": x["failure"],
+                 "saturation_fraction": x["saturation_fraction"]["any"]} for sd, x in zip(st_seeds, stat)]
+        return [row], data
 
     def analyse(self, results, out, params):
         from . import plots
@@ -614,15 +637,8 @@ class Mission(Experiment):
                                 + ". The paper does not give its turns or plan at this detail.") + stall_txt,
                       _mean(sat)),
         ]
-        stat = [results[Flight("mission", "tre", "paper_outdoor", s).key]["summary"] for s in self.stat_seeds()]
-        if stat:
-            st_sat = [x["saturation_fraction"]["any"] for x in stat]
-            st_ok = sum(x["success"] for x in stat)
-            rows.append(Row(self.name, f"actuator saturation over seeds {self.stat_seeds()[0]}-"
-                            f"{self.stat_seeds()[-1]} (flights without any)", "- (one flight: none)",
-                            f"none on {sum(v == 0.0 for v in st_sat)}/{len(stat)}; {100 * _mean(st_sat):.3f} % of "
-                            f"control steps on average, at most {100 * max(st_sat):.2f} %; completed "
-                            f"{st_ok}/{len(stat)}", INFO))
+        stat_rows, stat_data = self._statistics(results)
+        rows += stat_rows
         r0 = rs[0]
         plots.track(r0["log"], out / "mission_track.png")
         plots.attitude(r0["log"], out / "mission_attitude.png")
@@ -638,9 +654,7 @@ class Mission(Experiment):
                 "saturation_episodes": episodes, "longest_saturation_s": longest,
                 "angle_of_attack_before_saturation_deg": pre_aoa,
                 "past_stall_fraction_above_12_mps": fwd_stalled / max(fwd_n, 1),
-                "statistics_seeds": [{"seed": sd, "success": x["success"],
-                                      "saturation_fraction": x["saturation_fraction"]["any"]}
-                                     for sd, x in zip(self.stat_seeds(), stat)]}
+                "statistics_seeds": stat_data}
         return rows, figs, data
 
 

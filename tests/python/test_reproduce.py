@@ -266,12 +266,35 @@ def test_mission_statistics_over_twenty_seeds(tmp_path):
     assert [s["seed"] for s in stats] == list(range(20))
     row = rows_of(m, "mission")["actuator saturation over seeds 0-19 (flights without any)"]
     assert row["verdict"] == rp.INFO
-    clean = sum(s["saturation_fraction"] == 0.0 for s in stats)
-    assert row["ours"].startswith(f"none on {clean}/20;")
+    sat = [s["saturation_fraction"] for s in stats]
+    clean = sum(v == 0.0 and s["success"] for v, s in zip(sat, stats))
+    worst = int(np.argmax(sat))
+    assert row["ours"].startswith(f"none on {clean}/20; {100 * np.mean(sat):.3f} % ")
+    assert f"at most {100 * max(sat):.3f} % (seed {worst})" in row["ours"]
     assert f"completed {sum(s['success'] for s in stats)}/20" in row["ours"]
     # The report's seeds are flown once: their summaries are the statistics' own.
     by_seed = {s["seed"]: s for s in exp["data"]["seeds"]}
     for s in stats:
         if s["seed"] in by_seed:
             assert by_seed[s["seed"]]["saturation_fraction"]["any"] == s["saturation_fraction"]
-    assert all(s["success"] for s in stats)  # the mission completes on every seed (docs/control.md)
+    # Each entry is its own seed's flight: the worst one flown alone gives the same fraction.
+    alone = rp._fly(None, rp.Flight("mission", "tre", "paper_outdoor", worst))["summary"]
+    assert alone["saturation_fraction"]["any"] == sat[worst]
+    # A model regression check, not one of the report's logic: the mission completes on every
+    # seed (docs/control.md, "Scenarios and results").
+    assert all(s["success"] for s in stats), [s for s in stats if not s["success"]]
+
+
+def test_mission_statistics_count_a_failed_flight_as_not_clean():
+    """A flight that fails before or during its take-off flies no in-flight step and reports 0 %:
+    the row must not count it among the flights without saturation, and says why it failed."""
+    m = rp.Mission(False)
+    summary = lambda ok, sat, why="": {"success": ok, "failure": why, "saturation_fraction": {"any": sat}}
+    results = {rp.Flight("mission", "tre", "paper_outdoor", s).key:
+               {"summary": summary(s != 7, 0.0 if s % 2 else 0.002, "" if s != 7 else "tipped over in the pivot")}
+               for s in m.stat_seeds()}
+    rows, data = m._statistics(results)
+    assert len(rows) == 1 and [d["seed"] for d in data] == list(range(20))
+    assert data[7] == {"seed": 7, "success": False, "failure": "tipped over in the pivot", "saturation_fraction": 0.0}
+    assert rows[0].ours.startswith("none on 9/20;")  # odd seeds minus seed 7
+    assert "completed 19/20" in rows[0].ours and "seed 7: tipped over in the pivot" in rows[0].note
