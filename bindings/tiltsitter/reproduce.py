@@ -515,13 +515,16 @@ class Mission(Experiment):
         return [] if self.quick else list(range(20))
 
     def flights(self):
-        return [Flight("mission", "tre", "paper_outdoor", s)
-                for s in dict.fromkeys(self.seeds() + self.stat_seeds())]
+        return [self._flight(s) for s in dict.fromkeys(self.seeds() + self.stat_seeds())]
+
+    @staticmethod
+    def _flight(seed):
+        return Flight("mission", "tre", "paper_outdoor", seed)
 
     def _statistics(self, results):
         """-> (rows, per-seed data) of the saturation statistics over stat_seeds() (none in quick mode)."""
         st_seeds = self.stat_seeds()
-        stat = [results[Flight("mission", "tre", "paper_outdoor", s).key]["summary"] for s in st_seeds]
+        stat = [results[self._flight(s).key]["summary"] for s in st_seeds]
         if not stat:
             return [], []
         assert st_seeds == list(range(st_seeds[0], st_seeds[-1] + 1))  # the metric names a range
@@ -542,7 +545,7 @@ class Mission(Experiment):
 
     def analyse(self, results, out, params):
         from . import plots
-        rs = [results[Flight("mission", "tre", "paper_outdoor", s).key] for s in self.seeds()]
+        rs = [results[self._flight(s).key] for s in self.seeds()]
         n = len(rs)
         n_ok = sum(r["summary"]["success"] for r in rs)
         values = _values(params)
