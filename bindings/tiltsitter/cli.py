@@ -1,6 +1,7 @@
 """The `tiltsitter` command line: a thin layer over the C++ engine."""
 import argparse
 import csv
+import functools
 import json
 import math
 import os
@@ -370,8 +371,12 @@ def cmd_airframe(args):
 
 
 def build_parser():
-    p = argparse.ArgumentParser(prog="tiltsitter", description="TRE-tailsitter simulation framework")
-    sub = p.add_subparsers(dest="command", required=True)
+    # No option abbreviations (`--param` for `--params`, `--res` for `--resume`): a script written
+    # against today's options must not change meaning when an option is added.
+    p = argparse.ArgumentParser(prog="tiltsitter", description="TRE-tailsitter simulation framework",
+                                allow_abbrev=False)
+    sub = p.add_subparsers(dest="command", required=True,
+                           parser_class=functools.partial(argparse.ArgumentParser, allow_abbrev=False))
 
     def common(sp, wind=True):
         sp.add_argument("--params", type=_params_file, help="TOML file overriding the embedded airframe")

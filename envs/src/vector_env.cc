@@ -22,7 +22,18 @@ void VectorBuffers::Resize(int n, int obs_dim) {
   contact.assign(n, 0);
 }
 
-VectorEnv::VectorEnv(const EnvConfig& config, int num_envs, int num_threads) : pool_(num_threads) {
+namespace {
+
+// Threads beyond the number of envs would have nothing to step: the pool has at most num_envs.
+int PoolSize(int num_threads, int num_envs) {
+  if (num_threads < 1) throw std::invalid_argument("num_threads = " + std::to_string(num_threads) + ": must be >= 1");
+  return std::min(num_threads, std::max(num_envs, 1));
+}
+
+}  // namespace
+
+VectorEnv::VectorEnv(const EnvConfig& config, int num_envs, int num_threads)
+    : pool_(PoolSize(num_threads, num_envs)) {
   if (num_envs < 1) throw ConfigError("num_envs = " + std::to_string(num_envs) + ": must be >= 1");
   envs_.reserve(num_envs);
   for (int i = 0; i < num_envs; ++i) envs_.push_back(std::make_unique<Env>(config));

@@ -94,5 +94,11 @@ TEST(VectorEnv, BadSizesAreRejected) {
   EXPECT_THROW(VectorEnv(ConfigFor("Hover"), 2, 0), std::invalid_argument);
 }
 
+TEST(VectorEnv, StartsNoMoreThreadsThanEnvs) {
+  EXPECT_EQ(VectorEnv(ConfigFor("Hover"), 2, 8).num_threads(), 2);
+  EXPECT_EQ(VectorEnv(ConfigFor("Hover"), 3, 2).num_threads(), 2);
+  EXPECT_EQ(VectorEnv(ConfigFor("Hover"), 1, 1 << 30).num_threads(), 1);  // no attempt to start 2^30 threads
+}
+
 }  // namespace
 }  // namespace tiltsitter::envs

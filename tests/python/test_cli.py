@@ -98,6 +98,10 @@ def test_scenarios_lists_the_builtins():
     (["effectiveness", "--airspeed", "nan"], "--airspeed"),
     (["effectiveness", "--airspeed", "1e308"], "[0, 100] m/s"),
     (["windtunnel", "--airspeed", "1e308"], "[0, 100] m/s"),
+    # no abbreviations: a prefix of an option is an unknown option, not that option
+    (["fly", "--see", "1"], "unrecognized arguments: --see"),
+    (["effectiveness", "--air", "3"], "unrecognized arguments: --air"),
+    (["reproduce", "--qu"], "unrecognized arguments: --qu"),
 ])
 def test_bad_flags_exit_nonzero(args, needle, tmp_path):
     r = run(*args, *(["--out", str(tmp_path / "o")] if args[0] == "fly" else []))

@@ -278,6 +278,24 @@ def test_vector_env_must_be_reset_before_it_steps():
         env.step(np.zeros(6, dtype=np.float32))
 
 
+@pytest.mark.parametrize("ending, options", [("truncated", {"episode_time": 0.05}), ("terminated", {})])
+def test_single_env_refuses_to_step_an_ended_episode(ending, options):
+    """After terminated / truncated the single env asks for reset() (it used to go on stepping the
+    crashed or timed-out plant); reset() starts a new episode that steps again."""
+    env = TiltsitterEnv("Hover", task_options=options)
+    env.reset(seed=0)
+    off = np.full(6, -1.0, dtype=np.float32)  # no thrust: the hover ends on the ground
+    for _ in range(5000):
+        _, _, terminated, truncated, _ = env.step(off)
+        if terminated or truncated:
+            break
+    assert (terminated, truncated) == (ending == "terminated", ending == "truncated")
+    with pytest.raises(gym.error.ResetNeeded, match=f"ended \\({ending}\\)"):
+        env.step(off)
+    env.reset(seed=1)
+    env.step(off)
+
+
 def test_seeds_are_checked_and_numpy_ints_accepted():
     venv = TiltsitterVectorEnv(num_envs=3, task="Hover")
     a, _ = venv.reset(seed=np.int64(5))
@@ -385,6 +403,7 @@ def test_bad_vector_kwargs_raise():
         gym.make_vec("tiltsitter/Hover-v0", num_envs=2, vectorization_mode="vector_entry_point", num_threads=0)
     with pytest.raises(ValueError, match="num_envs"):
         TiltsitterVectorEnv(num_envs=0)
+    assert TiltsitterVectorEnv(num_envs=2, num_threads=64).num_threads == 2  # threads beyond the envs: not started
     venv = TiltsitterVectorEnv(num_envs=2)
     with pytest.raises(ValueError, match="reset_mask"):
         venv.reset(options={"reset_mask": [1, 0]})

@@ -297,3 +297,23 @@ def test_export_writes_into_a_fifo_instead_of_replacing_it(tmp_path):
     assert stat.S_ISFIFO(os.stat(fifo).st_mode)
     assert got and got[0].startswith(b"<?xml")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["pipe"]
+
+
+def test_export_onto_a_symbolic_link_writes_the_file_it_names(tmp_path):
+    """-o through a symbolic link replaces the file the link names and keeps the link (the rename
+    used to replace the link itself with a regular file, leaving its target stale)."""
+    real = tmp_path / "airframes" / "tre.xml"
+    real.parent.mkdir()
+    real.write_text("old\n")
+    link = tmp_path / "current.xml"
+    link.symlink_to(Path("airframes") / "tre.xml")
+    r = run("export", "-o", str(link))
+    assert r.returncode == 0, r.stderr
+    assert link.is_symlink()
+    assert real.read_text().startswith("<?xml")
+    dangling = tmp_path / "new.h"
+    dangling.symlink_to(tmp_path / "airframes" / "tre.h")  # names a file that does not exist yet
+    r = run("export", "--format", "c-header", "-o", str(dangling))
+    assert r.returncode == 0, r.stderr
+    assert dangling.is_symlink() and (tmp_path / "airframes" / "tre.h").read_text().startswith("/*")
+    assert sorted(p.name for p in real.parent.iterdir()) == ["tre.h", "tre.xml"]  # no temporary left

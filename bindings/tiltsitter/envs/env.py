@@ -49,6 +49,7 @@ class TiltsitterEnv(gym.Env):
         self.action_space = spaces.Box(-1.0, 1.0, shape=(self._env.action_dim,), dtype=np.float32)
         self._seeded = False
         self._info = None
+        self._ended = None  # "terminated" / "truncated" once the episode has ended, until reset()
         self._track = []
         self._renderer = None
 
@@ -81,6 +82,7 @@ class TiltsitterEnv(gym.Env):
             self._seeded = True
         obs = self._env.reset()
         self._info = self._env.info()
+        self._ended = None
         if self.render_mode is not None:
             self._track = [self._info["p_W"]]
         return obs, self._info
@@ -88,8 +90,12 @@ class TiltsitterEnv(gym.Env):
     def step(self, action):
         if self._info is None:
             raise gym.error.ResetNeeded("call reset() before step()")
+        if self._ended:  # the plant after a crash or the time limit is no episode any more
+            raise gym.error.ResetNeeded(f"the episode has ended ({self._ended}): call reset() before step()")
         obs, reward, terminated, truncated = self._env.step(action)
         self._info = self._env.info()
+        if terminated or truncated:
+            self._ended = "terminated" if terminated else "truncated"
         if self.render_mode is not None:
             self._track.append(self._info["p_W"])
         return obs, float(reward), bool(terminated), bool(truncated), self._info

@@ -57,7 +57,7 @@ class TiltsitterVectorEnv(VectorEnv):
         self._venv = _core.VectorEnv(cfg, int(num_envs), int(num_threads))
         self.task = task
         self.num_envs = int(num_envs)
-        self.num_threads = int(num_threads)
+        self.num_threads = int(self._venv.num_threads)  # at most num_envs: idle threads are not started
         self.copy = copy
         self.render_mode = None
         self.metadata = dict(self.metadata, render_fps=int(round(1.0 / self._venv.control_dt)))

@@ -497,21 +497,31 @@ bool WriteAll(const std::string& path, const std::string& content) {
 
 void WriteFileAtomic(const std::string& path, const std::string& content) {
   std::error_code ec;
-  const auto st = std::filesystem::status(path, ec);
+  // A symbolic link is written through: the file it names is replaced and the link kept
+  // (renaming over the link itself would turn it into a regular file).
+  // A dangling link creates the file it names.
+  std::filesystem::path target = path;
+  for (int hops = 0; std::filesystem::is_symlink(std::filesystem::symlink_status(target, ec)); ++hops) {
+    if (hops == 40) throw ConfigError(path + ": too many levels of symbolic links");
+    const std::filesystem::path next = std::filesystem::read_symlink(target, ec);
+    if (ec) throw ConfigError(path + ": cannot read the symbolic link (" + ec.message() + ")");
+    target = next.is_absolute() ? next : target.parent_path() / next;
+  }
+  const auto st = std::filesystem::status(target, ec);
   if (std::filesystem::is_directory(st)) throw ConfigError(path + ": is a directory, not a file");
   if (std::filesystem::exists(st) && !std::filesystem::is_regular_file(st)) {
     // A device, FIFO or socket (/dev/stdout, /dev/null, a pipe): write to it; renaming a
     // temporary file over it would replace the special file with a regular one.
-    if (!WriteAll(path, content)) throw ConfigError(path + ": cannot write (" + std::strerror(errno) + ")");
+    if (!WriteAll(target.string(), content)) throw ConfigError(path + ": cannot write (" + std::strerror(errno) + ")");
     return;
   }
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  const std::string tmp = target.string() + ".tmp." + std::to_string(::getpid());
   if (!WriteAll(tmp, content)) {
     const std::string why = std::strerror(errno);
     std::remove(tmp.c_str());
     throw ConfigError(path + ": cannot write file (" + why + ")");
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+  if (std::rename(tmp.c_str(), target.c_str()) != 0) {
     const std::string why = std::strerror(errno);
     std::remove(tmp.c_str());
     throw ConfigError(path + ": cannot rename the temporary file into place (" + why + ")");

@@ -40,6 +40,7 @@ struct VectorBuffers {
 
 class VectorEnv {
  public:
+  // num_threads >= 1 (std::invalid_argument otherwise); the pool has min(num_threads, num_envs).
   VectorEnv(const EnvConfig& config, int num_envs, int num_threads);
   ~VectorEnv();
 
