@@ -13,6 +13,7 @@
 #include <optional>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 #include <string_view>
 
 #include "tiltsitter/control/effectiveness.h"
@@ -424,8 +425,14 @@ std::string ExportCHeader(const SimConfig& cfg) {
      << " * Firmware names and code units (rad, rad/s); actuator order tilt_L, tilt_R,\n"
      << " * motor_R, motor_L, elevon_L, elevon_R; G1/G2 scaled by 1000. C99.\n"
      << " * Compile without fused multiply-add contraction (ISO C mode or\n"
-     << " * -ffp-contract=off) for results identical to the simulator's. */\n"
+     << " * -ffp-contract=off) for results identical to the simulator's.\n"
+     << " * Each firmware name is defined only where nothing defined it before (the\n"
+     << " * firmware's convention for defaults): included after generated/airframe.h,\n"
+     << " * the airframe's values stay in force (merge the same parameters into the\n"
+     << " * airframe, `tiltsitter export --airframe`, so that both agree); the weight\n"
+     << " * schedule below uses its own TILTSITTER_SCHEDULE_* names either way. */\n"
      << "#ifndef TILTSITTER_PAPARAZZI_PARAMS_H\n#define TILTSITTER_PAPARAZZI_PARAMS_H\n\n";
+  std::map<std::string, std::string> sched;  // the lookup's own copies of the table's size and ends
   for (const auto& d : defs) {
     if (d.name.rfind(kSchedPre, 0) == 0 && (d.array && d.exact)) continue;  // tables below as arrays
     std::string v;
@@ -436,22 +443,28 @@ std::string ExportCHeader(const SimConfig& cfg) {
       code.values = d.CodeValues();
       v = FormatValue(code);
     }
-    os << "#define " << d.name << " " << v << "  /* " << d.doc << (IsAngleUnit(d.unit) ? " (converted to rad)" : "")
-       << " */\n";
+    os << "#ifndef " << d.name << "\n#define " << d.name << " " << v << "  /* " << d.doc
+       << (IsAngleUnit(d.unit) ? " (converted to rad)" : "") << " */\n#endif\n";
+    for (const char* k : {"N", "PITCH_FIRST", "PITCH_LAST"})
+      if (d.name == kSchedPre + k) sched[k] = v;
   }
+  if (sched.size() != 3) throw std::logic_error("ExportCHeader: the weight schedule's size or ends are not exported");
+  os << "\n/* The schedule table's size and first / last breakpoint (rad), for the lookup. */\n";
+  for (const char* k : {"N", "PITCH_FIRST", "PITCH_LAST"})
+    os << "#define TILTSITTER_SCHEDULE_" << k << " " << sched[k] << "\n";
   const WeightSchedule ws(cfg.controller.schedule);
   auto table = [&](const char* name, const std::vector<double>& t) {
-    os << "static const double " << name << "[" << t.size() << "] = {";
+    os << "static const double " << name << "[TILTSITTER_SCHEDULE_N] = {";
     for (size_t i = 0; i < t.size(); ++i) os << (i ? ", " : "") << (i % 6 == 0 ? "\n  " : "") << FormatNumber(t[i]);
     os << "\n};\n";
   };
   os << "\n/* Weight schedule: table lookup identical to tiltsitter's WeightSchedule. */\n";
   table("tiltsitter_tilt_table", ws.tilt_table());
   table("tiltsitter_elevon_table", ws.elevon_table());
-  os << "\n/* w: table of WEIGHT_SCHEDULE_N values; pitch in rad. */\n"
+  os << "\n/* w: table of TILTSITTER_SCHEDULE_N values; pitch in rad. */\n"
      << "static inline double tiltsitter_schedule_lookup(const double *w, double pitch)\n{\n"
-     << "  const int n = WEIGHT_SCHEDULE_N;\n"
-     << "  const double p0 = WEIGHT_SCHEDULE_PITCH_FIRST, p1 = WEIGHT_SCHEDULE_PITCH_LAST;\n"
+     << "  const int n = TILTSITTER_SCHEDULE_N;\n"
+     << "  const double p0 = TILTSITTER_SCHEDULE_PITCH_FIRST, p1 = TILTSITTER_SCHEDULE_PITCH_LAST;\n"
      << "  double s, f;\n  int i;\n"
      << "  if (!(pitch > p0)) return w[0]; /* also NaN */\n"
      << "  if (pitch >= p1) return w[n - 1];\n"

@@ -548,40 +548,55 @@ TEST(Paparazzi, CHeaderCompilesAndMatchesTheSimulatorBitwise) {
   SimConfig c = TunedConfig();  // smoothstep tilt, pchip elevon
   const fs::path dir = TmpDir();
   WriteFile(dir / "params.h", ExportCHeader(c));
-  WriteFile(dir / "main.c",
-            "#include <stdio.h>\n#include <stdlib.h>\n#include \"params.h\"\n"
-            "int main(int argc, char **argv) {\n  int i;\n  (void)argc;\n"
-            "  for (i = 1; i < argc; ++i) { double p = strtod(argv[i], 0);\n"
-            "    printf(\"%a %a\\n\", tiltsitter_tilt_weight(p), tiltsitter_elevon_weight(p)); }\n  return 0;\n}\n");
-  const std::string exe = (dir / "eval").string();
-  ASSERT_EQ(std::system(("gcc -std=c99 -pedantic -Wall -Wextra -Werror -O2 -o " + exe + " " +
-                         (dir / "main.c").string()).c_str()), 0);
-  const WeightSchedule ws(c.controller.schedule);
-  // The whole pitch range and beyond, including breakpoints and the ends.
-  std::vector<double> pitches;
-  for (double deg = -180.0; deg <= 180.0; deg += 0.37) pitches.push_back(deg * kDegToRad);
-  for (double p : ws.breakpoints()) pitches.push_back(p);
-  std::string args;
-  char buf[64];
-  for (double p : pitches) {
-    std::snprintf(buf, sizeof buf, " %a", p);
-    args += buf;
+  // Included alone, and after an airframe header that defines some of the same names with
+  // other values (as generated/airframe.h of an older merge would): no redefinition, the
+  // airframe's values stay, the schedule lookup is the exported one.
+  for (const std::string prelude : {std::string(),
+                                    std::string("#define STABILIZATION_INDI_REF_ERR_Q 123\n"
+                                                "#define WEIGHT_SCHEDULE_N 7\n"
+                                                "#define WEIGHT_SCHEDULE_PITCH_FIRST 0.5\n"
+                                                "#define WEIGHT_SCHEDULE_PITCH_LAST 0.6\n")}) {
+    SCOPED_TRACE(prelude.empty() ? "alone" : "after airframe defines");
+    const double ref_err_q = prelude.empty() ? c.controller.indi.ref_err_q : 123.0;
+    WriteFile(dir / "main.c",
+              "#include <stdio.h>\n#include <stdlib.h>\n" + prelude + "#include \"params.h\"\n"
+              "int main(int argc, char **argv) {\n  int i;\n  (void)argc;\n"
+              "  printf(\"%a %a\\n\", (double)STABILIZATION_INDI_REF_ERR_Q, (double)STABILIZATION_INDI_REF_ERR_P);\n"
+              "  for (i = 1; i < argc; ++i) { double p = strtod(argv[i], 0);\n"
+              "    printf(\"%a %a\\n\", tiltsitter_tilt_weight(p), tiltsitter_elevon_weight(p)); }\n  return 0;\n}\n");
+    const std::string exe = (dir / "eval").string();
+    ASSERT_EQ(std::system(("gcc -std=c99 -pedantic -Wall -Wextra -Werror -O2 -o " + exe + " " +
+                           (dir / "main.c").string()).c_str()), 0);
+    const WeightSchedule ws(c.controller.schedule);
+    // The whole pitch range and beyond, including breakpoints and the ends.
+    std::vector<double> pitches;
+    for (double deg = -180.0; deg <= 180.0; deg += 0.37) pitches.push_back(deg * kDegToRad);
+    for (double p : ws.breakpoints()) pitches.push_back(p);
+    std::string args;
+    char buf[64];
+    for (double p : pitches) {
+      std::snprintf(buf, sizeof buf, " %a", p);
+      args += buf;
+    }
+    FILE* f = ::popen((exe + args).c_str(), "r");
+    ASSERT_NE(f, nullptr);
+    size_t k = 0;
+    double wt, we;
+    char a[64], b[64];
+    ASSERT_EQ(std::fscanf(f, "%63s %63s", a, b), 2);
+    EXPECT_EQ(std::strtod(a, nullptr), ref_err_q);
+    EXPECT_EQ(std::strtod(b, nullptr), c.controller.indi.ref_err_p);
+    while (std::fscanf(f, "%63s %63s", a, b) == 2) {
+      wt = std::strtod(a, nullptr);
+      we = std::strtod(b, nullptr);
+      ASSERT_LT(k, pitches.size());
+      EXPECT_EQ(wt, ws.TiltWeight(pitches[k])) << pitches[k];
+      EXPECT_EQ(we, ws.ElevonWeight(pitches[k])) << pitches[k];
+      ++k;
+    }
+    ::pclose(f);
+    EXPECT_EQ(k, pitches.size());
   }
-  FILE* f = ::popen((exe + args).c_str(), "r");
-  ASSERT_NE(f, nullptr);
-  size_t k = 0;
-  double wt, we;
-  char a[64], b[64];
-  while (std::fscanf(f, "%63s %63s", a, b) == 2) {
-    wt = std::strtod(a, nullptr);
-    we = std::strtod(b, nullptr);
-    ASSERT_LT(k, pitches.size());
-    EXPECT_EQ(wt, ws.TiltWeight(pitches[k])) << pitches[k];
-    EXPECT_EQ(we, ws.ElevonWeight(pitches[k])) << pitches[k];
-    ++k;
-  }
-  ::pclose(f);
-  EXPECT_EQ(k, pitches.size());
   fs::remove_all(dir);
 }
 
