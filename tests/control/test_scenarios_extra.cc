@@ -186,5 +186,39 @@ TEST(ScenariosExtra, ClimbDescentHeadingsMirrorTheElevonTrim) {
   EXPECT_DOUBLE_EQ(MakeScenario("climb_descent_span").start_yaw, 0.5 * kPi);
 }
 
+
+// A transition that reaches the other side just before the flight fails is the
+// tumble into the failure, not a completed transition: a TRE sent to a waypoint
+// 5 m underground from a few metres up pitches over past -70 deg and hits the
+// ground. Every window that ends less than kTransitionHoldTime before the
+// failure is an attempt; the scan covers the case (the pitch reached forward
+// flight, then the crash) and, from higher up, a crossing that held longer.
+TEST(ScenariosExtra, ATransitionThatEndsInACrashIsAnAttempt) {
+  int tumbles = 0, held = 0;
+  for (double alt : {5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 12.0}) {
+    Scenario s = MakeScenario("transitions");
+    s.start_W.z() = -alt;
+    for (auto& l : s.plan.legs) l.target_W.z() = -alt;
+    s.plan.legs[1].target_W.z() = 5.0;  // the forward leg's waypoint is underground
+    FlightOptions opt;
+    opt.log_rate = 0;
+    const FlightResult r = RunFlight(SimConfig{}, s, 1, opt);
+    ASSERT_FALSE(r.summary.failure.empty()) << alt;
+    const auto& w = r.summary.transitions;
+    for (size_t i = 0; i < w.size(); ++i) {
+      const bool late = w[i].t_end > r.summary.duration - kTransitionHoldTime;
+      if (late) EXPECT_FALSE(w[i].completed) << alt << " m: window " << i << " ends " << w[i].t_end;
+      // Reached forward flight: the next window starts from the forward side.
+      const bool reached = w[i].to_forward && i + 1 < w.size() && !w[i + 1].to_forward;
+      if (reached && late) ++tumbles;
+      if (reached && !late) {
+        EXPECT_TRUE(w[i].completed) << alt;
+        ++held;
+      }
+    }
+  }
+  EXPECT_GT(tumbles, 0) << "no flight reached forward flight within 1 s of its crash";
+  EXPECT_GT(held, 0);
+}
 }  // namespace
 }  // namespace tiltsitter

@@ -480,6 +480,11 @@ FlightResult RunFlight(const SimConfig& config, const Scenario& sc, std::uint64_
   }
 
   if (in_window) close_window(false);  // the flight ended inside a transition
+  // A window that reached the other side less than kTransitionHoldTime before the flight failed
+  // was the tumble into the failure, not a completed transition.
+  if (!failure.empty())
+    for (TransitionStats& w : S.transitions)
+      if (w.completed && sim.time() - w.t_end < kTransitionHoldTime) w.completed = false;
   S.duration = sim.time();
   S.physics_steps = sim.steps();
   S.events = fm.events();

@@ -49,8 +49,10 @@ struct FlightLog {
 
 // One transition: in flight, the true pitch crossing the band
 // (kTransitionForwardPitch, kTransitionHoverPitch) from one side to the other.
-// A window that goes back to the side it came from, or is open when the flight
-// ends, is kept as an attempt (completed = false, direction = the attempted one).
+// A window that goes back to the side it came from, is open when the flight
+// ends, or reaches the other side less than kTransitionHoldTime before the
+// flight fails (a crash, a divergence), is kept as an attempt (completed =
+// false, direction = the attempted one).
 // "Pitch effectiveness" of a pair = |dq_dot/du_L + dq_dot/du_R|, the pitch
 // acceleration per rad of a symmetric deflection of both tilts (or both
 // elevons), in (rad/s^2)/rad, averaged over the window's control steps.
@@ -74,6 +76,7 @@ struct TransitionStats {
 };
 constexpr double kTransitionHoverPitch = -20.0 * kDegToRad;    // rad
 constexpr double kTransitionForwardPitch = -70.0 * kDegToRad;  // rad
+constexpr double kTransitionHoldTime = 1.0;                     // s, see TransitionStats
 
 struct FlightSummary {
   bool success = false;
