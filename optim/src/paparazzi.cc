@@ -1336,9 +1336,21 @@ ImportResult Importer::Run() {
   Set(E + "I_ZZ", m.izz, "controller.model.izz", true);
   Set(E + "Y_DIST", m.arm_y, "controller.model.arm_y", true);
   Set(E + "Z_DIST", m.arm_z, "controller.model.arm_z", true);
+  const double base_full_thrust = r.max_thrust();
   Set(E + "K1", r.k1, "rotor.k1");
   Set(E + "K2", r.k2, "rotor.k2");
   Set(E + "K3", r.k3, "rotor.k3");
+  // The controller's thrust limit is the curve's full-throttle thrust: a curve other than the
+  // base's moves it along (the base's own limit, 7.6 N against its curve's 7.637, is kept when
+  // the curve is the same).
+  if (r.max_thrust() != base_full_thrust && std::isfinite(r.max_thrust())) {
+    m.max_thrust = Round15(r.max_thrust());
+    for (const char* k : {"K1", "K2", "K3"})
+      if (Num(E + k)) Source(E + k, {"controller.model.max_thrust"});
+    res_.imported.push_back("controller.model.max_thrust");
+    Note("controller.model.max_thrust = " + ShortestDecimal(m.max_thrust) + " N: the full-throttle thrust of " + E +
+         "K1..K3 (the base's curve gives " + ShortestDecimal(base_full_thrust) + " N)");
+  }
   Set(E + "PITCH_EFF_AT_60", c.elevon_eff.pitch_fwd, "controller.elevon_eff.pitch_fwd", false, kGScaling * M);
   Set(E + "YAW_EFF_AT_60", c.elevon_eff.yaw_fwd, "controller.elevon_eff.yaw_fwd", false, kGScaling * M);
   // Values converted with the servo mapping (PPRZ -> rad) come from it too.

@@ -140,6 +140,22 @@ TEST(Paparazzi, G1ElevonColumnsAreTheHoverElevonEffectiveness) {
   EXPECT_NEAR(g1[3][2], -slope / c.controller.model.mass * 1000, 1e-6);
 }
 
+// The controller's thrust limit follows the imported thrust curve: a curve other than the
+// base's sets it to the curve's full-throttle thrust (the firmware's limit), the base's own
+// curve keeps the base's limit (the default's 7.6 N, against its curve's 7.637 N).
+TEST(Paparazzi, ImportedThrustCurveSetsTheControllersThrustLimit) {
+  const SimConfig base;
+  const auto same = ImportAirframe(ExportAirframeXml(base), "x.xml", SimConfig{});
+  EXPECT_EQ(same.config.controller.model.max_thrust, base.controller.model.max_thrust);
+  SimConfig weak = base;
+  weak.airframe.rotor.k1 = 3e-8;  // 3e-8 x 9600^2 + 3e-4 x 9600 + 0.1486 = 5.7934 N at full throttle
+  const auto got = ImportAirframe(ExportAirframeXml(weak), "x.xml", SimConfig{});
+  EXPECT_NEAR(got.config.controller.model.max_thrust, 3e-8 * 9600 * 9600 + 3e-4 * 9600 + 0.1486, 1e-12);
+  bool noted = false;
+  for (const auto& n : got.notes) noted = noted || n.find("controller.model.max_thrust = 5.7934") != std::string::npos;
+  EXPECT_TRUE(noted);
+}
+
 TEST(Paparazzi, RoundTripExportImportEqualsTheParameters) {
   const SimConfig p = TunedConfig();
   const std::string xml = ExportAirframeXml(p);
@@ -152,6 +168,11 @@ TEST(Paparazzi, RoundTripExportImportEqualsTheParameters) {
     ASSERT_TRUE(a.count(path)) << path;
     if (!a[path].text.empty() || !b[path].text.empty()) {
       EXPECT_EQ(a[path].text, b[path].text) << path;
+    } else if (path == "controller.model.max_thrust") {
+      // The file carries the thrust curve, not the controller's limit: the import takes the
+      // curve's full-throttle thrust (this config's curve, rotor.k1 6e-8, is not the default's).
+      EXPECT_NEAR(b[path].value, p.airframe.rotor.max_thrust(), 1e-12) << path;
+      EXPECT_NE(p.airframe.rotor.max_thrust(), SimConfig{}.airframe.rotor.max_thrust());
     } else {
       EXPECT_TRUE(Near(a[path].value, b[path].value)) << path << ": " << a[path].value << " vs " << b[path].value;
     }
