@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <functional>
 #include <map>
 #include <optional>
 #include <set>
@@ -33,6 +34,26 @@ double Round15(double v) {
   char buf[40];
   std::snprintf(buf, sizeof buf, "%.15g", v);
   return std::strtod(buf, nullptr);
+}
+
+// An imported value computed from the file (a reciprocal, a product with the servo mapping, a
+// unit conversion) as the shortest decimal, in the unit the parameter file shows it in
+// (`stored_per_shown`: 1, or kDegToRad for a *_deg key, as the parameter file's reader
+// multiplies), whose export gives the file's value
+// again: 63 deg, not 63.00000000000014, from a 15-digit MAPPING. The export (and so a merge)
+// is unchanged by construction; without such a decimal (a file value of more than 15
+// digits) the computed value stays.
+double ShortestPreimage(double computed, double stored_per_shown, const std::function<double(double)>& exported,
+                        double file_value) {
+  if (!std::isfinite(computed) || computed == 0.0) return computed;
+  const double shown = computed / stored_per_shown;
+  char buf[40];
+  for (int digits = 1; digits <= 17; ++digits) {
+    std::snprintf(buf, sizeof buf, "%.*g", digits, shown);
+    const double x = std::strtod(buf, nullptr) * stored_per_shown;
+    if (exported(x) == file_value) return x;
+  }
+  return computed;
 }
 
 bool IsAngleUnit(const std::string& u) { return u == "deg" || u == "deg/s"; }
@@ -1004,7 +1025,8 @@ class Importer {
            double divisor = 1.0) {
     if (auto v = Num(name)) {
       if (positive) Positive(name, *v);
-      dst = divisor == 1.0 ? *v : Round15(*v / divisor);
+      dst = divisor == 1.0 ? *v
+                           : ShortestPreimage(*v / divisor, 1.0, [&](double x) { return Round15(x * divisor); }, *v);
       Imported(name, {path});
     } else {
       res_.notes.push_back(name + ": not in the file, " + path + " kept");
@@ -1278,7 +1300,8 @@ void Importer::ReadSchedule() {
       if (!w) throw ConfigError(d_.origin + ": define " + wn + " missing for the pchip shape");
       curve->knots = k;
       for (int i = 0; i < k; ++i) {
-        curve->knot_pitch[i] = Round15((*p)[i] * kDegToRad);
+        curve->knot_pitch[i] = ShortestPreimage((*p)[i] * kDegToRad, kDegToRad,
+                                                [](double x) { return Round15(x * kRadToDeg); }, (*p)[i]);
         curve->knot_log10_w[i] = (*w)[i];
       }
       const std::string sec = "controller.schedule." + lower + ".";
@@ -1328,7 +1351,8 @@ ImportResult Importer::Run() {
   if (!mapping) throw ConfigError(d_.origin + ": define " + E + "MAPPING missing (servo rad per PPRZ)");
   Positive(E + "MAPPING", *mapping);
   const double M = *mapping;
-  m.max_tilt = m.max_elevon = Round15(M * kPprzMax);
+  m.max_tilt = m.max_elevon =
+      ShortestPreimage(M * kPprzMax, kDegToRad, [](double x) { return Round15(x / kPprzMax); }, M);
   Imported(E + "MAPPING", {"controller.model.max_tilt_deg", "controller.model.max_elevon_deg"});
   Set(E + "MASS", m.mass, "controller.model.mass", true);
   Set(E + "I_XX", m.ixx, "controller.model.ixx", true);
@@ -1351,8 +1375,18 @@ ImportResult Importer::Run() {
     Note("controller.model.max_thrust = " + ShortestDecimal(m.max_thrust) + " N: the full-throttle thrust of " + E +
          "K1..K3 (the base's curve gives " + ShortestDecimal(base_full_thrust) + " N)");
   }
-  Set(E + "PITCH_EFF_AT_60", c.elevon_eff.pitch_fwd, "controller.elevon_eff.pitch_fwd", false, kGScaling * M);
-  Set(E + "YAW_EFF_AT_60", c.elevon_eff.yaw_fwd, "controller.elevon_eff.yaw_fwd", false, kGScaling * M);
+  // (x M) kG, as the export computes them, with the mapping it computes from max_tilt.
+  for (auto [name, dst, path] : {std::tuple<std::string, double*, const char*>{
+                                     E + "PITCH_EFF_AT_60", &c.elevon_eff.pitch_fwd, "controller.elevon_eff.pitch_fwd"},
+                                 {E + "YAW_EFF_AT_60", &c.elevon_eff.yaw_fwd, "controller.elevon_eff.yaw_fwd"}}) {
+    if (auto v = Num(name)) {
+      const double Mx = m.max_tilt / kPprzMax;
+      *dst = ShortestPreimage(*v / (kGScaling * Mx), 1.0, [&](double x) { return Round15(x * Mx * kGScaling); }, *v);
+      Imported(name, {path});
+    } else {
+      Note(name + ": not in the file, " + path + " kept");
+    }
+  }
   // Values converted with the servo mapping (PPRZ -> rad) come from it too.
   for (const char* p : {"controller.elevon_eff.pitch_fwd", "controller.elevon_eff.yaw_fwd"})
     if (source_.count(p)) Source(E + "MAPPING", {p});
@@ -1373,7 +1407,8 @@ ImportResult Importer::Run() {
                                  {I + "MAX_Q", &ip.max_rate_q, "controller.indi.max_rate_q_deg"},
                                  {I + "MAX_R", &ip.max_rate_r, "controller.indi.max_rate_r_deg"}}) {
     if (auto v = Num(name)) {
-      *dst = Round15(Positive(name, *v));
+      const double rad = Positive(name, *v);
+      *dst = ShortestPreimage(rad, kDegToRad, [](double x) { return Round15(x * kRadToDeg); }, Round15(rad * kRadToDeg));
       Imported(name, {path});
     }
   }
@@ -1390,13 +1425,15 @@ ImportResult Importer::Run() {
   if (auto v = Get(I + "ACT_FREQ", 6)) {
     const double fs = Positive(I + "ACT_FREQ", same_entries(I + "ACT_FREQ", *v, {0, 1, 4, 5}, "servo time constant"));
     const double fm = Positive(I + "ACT_FREQ", same_entries(I + "ACT_FREQ", *v, {2, 3}, "motor time constant"));
-    m.servo_tau = Round15(1.0 / fs);
-    m.motor_tau = Round15(1.0 / fm);
+    auto tau = [](double f) { return ShortestPreimage(1.0 / f, 1.0, [](double x) { return Round15(1.0 / x); }, f); };
+    m.servo_tau = tau(fs);
+    m.motor_tau = tau(fm);
     Imported(I + "ACT_FREQ", {"controller.model.servo_tau", "controller.model.motor_tau"});
   }
   if (auto v = Get(I + "ACT_RATE_LIMIT", 6)) {
     const double rl = Positive(I + "ACT_RATE_LIMIT", same_entries(I + "ACT_RATE_LIMIT", *v, {0, 1, 4, 5}, "servo rate limit"));
-    m.servo_rate = Round15(rl * M * ip.rate);
+    const double Mx = m.max_tilt / kPprzMax;  // the mapping the export computes
+    m.servo_rate = ShortestPreimage(rl * Mx * ip.rate, 1.0, [&](double x) { return Round15(x / ip.rate / Mx); }, rl);
     Imported(I + "ACT_RATE_LIMIT", {"controller.model.servo_rate"});
     Source(E + "MAPPING", {"controller.model.servo_rate"});
     if (where_.count("PERIODIC_FREQUENCY")) Source("PERIODIC_FREQUENCY", {"controller.model.servo_rate"});
@@ -1418,7 +1455,11 @@ ImportResult Importer::Run() {
   Set(I + "L2", pp.l2, "controller.pivot.l2", true);
   Set(I + "WEIGHT_T", pp.weight_t, "controller.pivot.weight_t", true);
   if (auto v = Num(I + "WEIGHT_S")) {
-    pp.weight_tilt = Round15(kFirmwarePivotTiltScale / std::sqrt(Positive(I + "WEIGHT_S", *v)));
+    const double ws = Positive(I + "WEIGHT_S", *v);
+    pp.weight_tilt = ShortestPreimage(kFirmwarePivotTiltScale / std::sqrt(ws), kDegToRad, [](double x) {
+      const double wsc = kFirmwarePivotTiltScale / x;
+      return Round15(wsc * wsc);
+    }, ws);
     Imported(I + "WEIGHT_S", {"controller.pivot.weight_tilt_deg"});
   }
   Set(I + "WU_ALPHA", c.schedule.smoothing, "controller.schedule.smoothing");

@@ -156,6 +156,29 @@ TEST(Paparazzi, ImportedThrustCurveSetsTheControllersThrustLimit) {
   EXPECT_TRUE(noted);
 }
 
+// Values the import computes (the servo range from MAPPING, time constants from ACT_FREQ,
+// rates from deg/s, the elevon effectiveness from PPRZ units) come back as the decimals the
+// parameters were written in: the default's export imports to the default bitwise (63 deg,
+// not 63.00000000000014), and its parameter file shows them so.
+TEST(Paparazzi, ImportOfTheDefaultsExportGivesTheDefaultsBitwise) {
+  const SimConfig d;
+  const auto back = ImportAirframe(ExportAirframeXml(d), "x.xml", SimConfig{});
+  auto a = Fields(d), b = Fields(back.config);
+  int compared = 0;
+  for (const auto& path : back.imported) {
+    ASSERT_TRUE(a.count(path)) << path;
+    EXPECT_EQ(a[path].text, b[path].text) << path;
+    if (a[path].text.empty()) EXPECT_EQ(a[path].value, b[path].value) << path;  // choices: NaN value
+    ++compared;
+  }
+  EXPECT_GT(compared, 50);
+  SimConfig imported = back.config;
+  const std::string toml = ToToml(imported);
+  for (const char* line : {"max_tilt_deg = 63.0 ", "servo_tau = 0.00325 ", "motor_tau = 0.00707 ",
+                           "max_rate_p_deg = 100.0 ", "weight_tilt_deg = 63.0 "})
+    EXPECT_NE(toml.find(line), std::string::npos) << line;
+}
+
 TEST(Paparazzi, RoundTripExportImportEqualsTheParameters) {
   const SimConfig p = TunedConfig();
   const std::string xml = ExportAirframeXml(p);

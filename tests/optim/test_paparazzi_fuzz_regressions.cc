@@ -124,7 +124,7 @@ TEST(PaparazziFuzzRegressions, InvalidSeedsFailForTheirReason) {
       {"invalid_schedule_table_mismatch.xml", "WEIGHT_SCHEDULE_TILT element 0 = 0.5: does not match"},
       {"invalid_schedule_n.xml", "WEIGHT_SCHEDULE_N value 3: must be 61"},
       {"invalid_elevon_signs.xml", "G1_PITCH elevon entries 1.50043774132388, 1.50043774132388: signs disagree"},
-      {"invalid_max_tilt_rule.xml", "controller.model.max_tilt_deg = 5500.394833255903: must be in (0, 90] [define CTRL_EFF_CALC_MAPPING]"},
+      {"invalid_max_tilt_rule.xml", "controller.model.max_tilt_deg = 5500.3948332559: must be in (0, 90] [define CTRL_EFF_CALC_MAPPING]"},
       {"invalid_tiny_number.xml", "controller.elevon_eff.pitch_fwd = inf"},
       {"invalid_define_without_value.xml", "define STABILIZATION_INDI_L2 value \"\": is empty"},
       {"invalid_doctype_entities.xml", "CTRL_EFF_CALC_MASS value \"&mass;\": '&mass;' is not a number"},
@@ -164,7 +164,7 @@ TEST(PaparazziFuzzRegressions, RuleViolationNamesTheFileLineAndDefine) {
   ASSERT_NE(msg, "");
   ExpectEveryLineNames(msg, "f.xml");
   const std::string line = "f.xml:" + std::to_string(LineOf(xml, "name=\"MAPPING\"")) + ": ";
-  EXPECT_NE(msg.find(line + "controller.model.max_tilt_deg = 5500.394833255903: must be in (0, 90] "
+  EXPECT_NE(msg.find(line + "controller.model.max_tilt_deg = 5500.3948332559: must be in (0, 90] "
                             "[define CTRL_EFF_CALC_MAPPING]"),
             std::string::npos)
       << msg;

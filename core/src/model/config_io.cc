@@ -28,6 +28,21 @@ std::string Shortest(double v) {
   return s;
 }
 
+// Shortest text of a value stored as (file value) x scale that reads back to the same stored
+// value: 60 deg stored as 60 x kDegToRad is written "60.0", not "59.99999999999999" (the
+// shortest text of the quotient). Falls back to the quotient's shortest text.
+std::string ShortestScaled(double value, double scale) {
+  if (scale == 1.0 || !std::isfinite(value)) return Shortest(value / scale);
+  char buf[64];
+  for (int digits = 1; digits <= 17; ++digits) {
+    auto r = std::to_chars(buf, buf + sizeof buf, value / scale, std::chars_format::general, digits);
+    double back = 0;
+    std::from_chars(buf, r.ptr, back);
+    if (back * scale == value) return Shortest(back);
+  }
+  return Shortest(value / scale);
+}
+
 // Text from the input made safe for a one-line message: control characters escaped.
 std::string Printable(std::string_view text) {
   std::string out;
@@ -251,7 +266,7 @@ class Writer : public ParamVisitor {
   }
   void EndSection() override { sp_.Pop(); }
   void Real(const FieldSpec& spec, double& value) override {
-    Line(spec, Shortest(value / spec.scale));
+    Line(spec, ShortestScaled(value, spec.scale));
   }
   void Integer(const FieldSpec& spec, int& value) override { Line(spec, std::to_string(value)); }
   void Choice(const FieldSpec& spec, std::string& value,
