@@ -225,5 +225,36 @@ TEST(Simulator, TailContactDetectedWhenStandingOnTail) {
   EXPECT_TRUE(tail);
 }
 
+
+// Lying on the ground under a symmetric load below lift-off (thrust, tilts at 1 rad) the
+// aircraft must not turn: nothing breaks the left/right symmetry. With Bullet's single
+// friction direction per contact it turned by 9e-4 rad in 2 s; and a command and its
+// left/right mirror must give nearly mirrored yaws (they were +0.016 / -0.011 rad).
+TEST(Simulator, OnTheGroundASymmetricLoadDoesNotTurnIt) {
+  const SimConfig c = QuietConfig();
+  Simulator a(c), b(c);
+  a.set_sensors_enabled(false);
+  b.set_sensors_enabled(false);
+  const InitialCondition ic = LyingOnGround(c.airframe, 1.0);
+  a.Reset(0, ic);
+  b.Reset(0, ic);
+  Simulator sym(c);
+  sym.set_sensors_enabled(false);
+  sym.Reset(0, ic);
+  const ActuatorVector u{1.0, 0.9, 1.2, 1.0, 0.1, 0};
+  const ActuatorVector um{u[1], u[0], u[3], u[2], u[5], u[4]};
+  for (int k = 0; k < 2000; ++k) {
+    sym.Step({1.0, 1.0, 1.0, 1.0, 0, 0});
+    a.Step(u);
+    b.Step(um);
+  }
+  ASSERT_GT(sym.contacts().points, 0);  // still lying on its contacts
+  EXPECT_LT(std::abs(EulerZXYFromQuat(sym.state().q_WB).yaw), 1e-4);
+  const double ya = EulerZXYFromQuat(a.state().q_WB).yaw, yb = EulerZXYFromQuat(b.state().q_WB).yaw;
+  // Bullet's sequential-impulse solver visits the contact points in order, so the mirror is
+  // not exact: +0.0020 / -0.0014 rad after 2 s with two friction directions.
+  EXPECT_LT(std::abs(ya + yb), 1e-3) << ya << " " << yb;
+}
+
 }  // namespace
 }  // namespace tiltsitter

@@ -42,6 +42,10 @@ struct BulletWorld::Impl {
 BulletWorld::BulletWorld(const Airframe& a, const WorldParams& p) : impl_(std::make_unique<Impl>()) {
   auto& I = *impl_;
   I.world.setGravity(btVector3(0, 0, kGravity));
+  // Two friction directions per contact point (Bullet's default solves one, along the
+  // sliding direction, which lets a body lying on its contacts creep and turn under
+  // loads below mu N, and breaks the left/right mirror symmetry on the ground).
+  I.world.getSolverInfo().m_solverMode |= SOLVER_USE_2_FRICTION_DIRECTIONS;
   // Wing planform (leading edge straight, tapered trailing edge) with its
   // thickness, plus two tail contact points at tail_from_cg.
   const auto& w = a.wing;
