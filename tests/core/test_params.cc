@@ -118,6 +118,32 @@ TEST(Params, ErrorsNameFileKeyValueRule) {
   EXPECT_NE(e.find("wind.preset"), std::string::npos) << e;
 }
 
+// ac_from_le is the paper's figure of where the planform puts the aerodynamic centre, which
+// the strips take from the chords: a value the planform does not give is refused (it used to be
+// accepted and ignored), and a planform change moves the centre it checks against.
+TEST(Params, AerodynamicCentreIsCheckedAgainstThePlanform) {
+  const WingParams w;
+  // Independent: a quarter of the mean aerodynamic chord of the centre section + taper,
+  // integrated numerically over the half span.
+  double num = 0, den = 0;
+  const int n = 200000;
+  for (int i = 0; i < n; ++i) {
+    const double y = (i + 0.5) / n * 0.5 * w.span, c = w.ChordAt(y);
+    num += c * c;
+    den += c;
+  }
+  EXPECT_NEAR(w.PlanformAerodynamicCentre(), 0.25 * num / den, 1e-9);
+  EXPECT_NEAR(w.ac_from_le, w.PlanformAerodynamicCentre(), 5e-4);  // the paper's 0.0357 vs 0.03588
+  std::string e = LoadError("[wing]\nac_from_le = 0.05\n");
+  EXPECT_NE(e.find("wing.ac_from_le"), std::string::npos) << e;
+  EXPECT_NE(e.find("is 0.05 m"), std::string::npos) << e;
+  EXPECT_NE(e.find("0.03588"), std::string::npos) << e;
+  EXPECT_NE(e.find("move it with the chords"), std::string::npos) << e;
+  e = LoadError("[wing]\ntip_chord = 0.08\n");  // the planform's centre moves to 0.03248 m
+  EXPECT_NE(e.find("wing.ac_from_le"), std::string::npos) << e;
+  EXPECT_EQ(LoadError("[wing]\ntip_chord = 0.08\nac_from_le = 0.0325\n"), "");
+}
+
 TEST(Params, WindEstimatorNoisesAreBoundedAndTheOldGainIsGone) {
   // Bounded so the estimator's covariance (squares of these) stays finite.
   std::string e = LoadError("[controller.guidance]\nwind_prior_sigma = 500\n");

@@ -36,7 +36,9 @@ void WingParams::Visit(ParamVisitor& v) {
          center_width);
   v.Real(Spec("root_chord", "m", "paper", "chord of the centre section", Range::Positive()), root_chord);
   v.Real(Spec("tip_chord", "m", "paper", "tip chord, straight leading edge", Range::Positive()), tip_chord);
-  v.Real(Spec("ac_from_le", "m", "paper", "aerodynamic centre behind the leading edge",
+  v.Real(Spec("ac_from_le", "m", "paper",
+              "aerodynamic centre behind the leading edge (a check of the planform: the force model "
+              "takes the centre from the chords)",
               Range::NonNegative()), ac_from_le);
   v.Real(Spec("thickness_ratio", "-", "paper", "NACA0012", Range::Closed(0.01, 0.3)), thickness_ratio);
   v.Integer(Spec("strips_per_half", "-", "convention", "strip-theory resolution per half wing",
@@ -58,6 +60,17 @@ void WingParams::Visit(ParamVisitor& v) {
   v.Rule(elevon_y_inner < elevon_y_outer && elevon_y_outer <= 0.5 * span + 1e-12,
          "wing.elevon_y_inner, wing.elevon_y_outer", "need inner < outer <= span/2");
   v.Rule(ac_from_le < root_chord, "wing.ac_from_le", "aerodynamic centre must lie on the chord");
+  {
+    // The strips' quarter-chords put the centre a quarter of the mean aerodynamic chord behind
+    // the (straight) leading edge; a value that is not the planform's would be ignored.
+    const double ac = PlanformAerodynamicCentre();
+    if (std::isfinite(ac) && std::abs(ac_from_le - ac) > 5e-4)
+      v.Rule(false, "wing.ac_from_le",
+             "is " + ShortestDecimal(ac_from_le) + " m; must be the planform's aerodynamic centre, " +
+                 ShortestDecimal(ac) + " m behind the leading edge (a quarter of the mean aerodynamic chord of span, "
+                 "center_width, root_chord and tip_chord), within 0.5 mm: the force model takes the centre "
+                 "from the planform, so move it with the chords");
+  }
   v.Rule(tail_skid_y <= 0.5 * span, "wing.tail_skid_y", "tail contacts must lie within the span");
   v.EndSection();
 }
@@ -67,6 +80,13 @@ double WingParams::area() const {
   return center_width * root_chord + outer * (root_chord + tip_chord);
 }
 double WingParams::aspect_ratio() const { return span * span / area(); }
+double WingParams::PlanformAerodynamicCentre() const {
+  const double h = 0.5 * center_width, L = 0.5 * span - h;
+  const double c2 = root_chord * root_chord * h + L * (root_chord * root_chord + root_chord * tip_chord + tip_chord * tip_chord) / 3;
+  const double c1 = root_chord * h + L * (root_chord + tip_chord) / 2;
+  return 0.25 * c2 / c1;
+}
+
 double WingParams::ChordAt(double y_abs) const {
   const double half_c = 0.5 * center_width;
   if (y_abs <= half_c) return root_chord;
