@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "tiltsitter/model/actuators.h"
 #include "tiltsitter/sim/simulator.h"
 
 namespace tiltsitter {
@@ -254,6 +255,83 @@ TEST(Simulator, OnTheGroundASymmetricLoadDoesNotTurnIt) {
   // Bullet's sequential-impulse solver visits the contact points in order, so the mirror is
   // not exact: +0.0020 / -0.0014 rad after 2 s with two friction directions.
   EXPECT_LT(std::abs(ya + yb), 1e-3) << ya << " " << yb;
+}
+
+
+// The rotors' gyroscopic torques, checked by what they must conserve: with the thrust and the
+// reaction torque cancelled through the disturbance hook, only -(w x h) and the tilt-rate term
+// act, so the angular momentum of body and rotors, L_W = R (I w + h), stays constant.
+// Independent of the model's formula: L is computed from the state alone. A sign error in
+// either term breaks it by orders of magnitude (checked: 179 % / 4e-2 N m s instead of 2 % /
+// 2e-5 N m s).
+Vector3d RotorMomentum(const SimConfig& c, const Simulator& sim, const ActuatorVector& u) {
+  const auto& r = c.airframe.rotor;
+  Vector3d h = Vector3d::Zero();
+  for (int k = 0; k < 2; ++k) {
+    const double spin = (k == 0 ? 1.0 : -1.0) * r.spin_left;
+    h += r.rotor_inertia * sim.aero().RotorSpeed(u[kThrustL + k]) * spin *
+         Vector3d(-std::sin(u[kTiltL + k]), 0, -std::cos(u[kTiltL + k]));
+  }
+  return h;
+}
+
+Vector3d TotalMomentum(const SimConfig& c, const Simulator& sim, const ActuatorVector& u) {
+  const auto& m = c.airframe.mass;
+  const BodyState& b = sim.state();
+  const Vector3d Iw(m.ixx * b.w_B.x(), m.iyy * b.w_B.y(), m.izz * b.w_B.z());
+  return b.q_WB * (Iw + RotorMomentum(c, sim, u));
+}
+
+TEST(Simulator, RotorGyroscopicTorquesConserveAngularMomentum) {
+  SimConfig c = QuietConfig();
+  c.sim.world.ground = false;
+  // 1. Spinning body, fixed tilts: only -(w x h).
+  {
+    Simulator sim(c);
+    sim.set_sensors_enabled(false);
+    sim.force_options() = ForceOptions{false, false, false, true};  // rotor torques (and thrust)
+    const ActuatorVector u{0.5, -0.5, 2.4, 2.4, 0, 0};
+    InitialCondition ic = HoverAt(Vector3d(0, 0, -500));
+    ic.actuators = u;
+    ic.body.w_B = Vector3d(1.0, 2.0, -1.5);
+    const Wrench w0 = sim.aero().Compute(BodyState{}, u, {}, Vector3d::Zero(), sim.force_options());
+    sim.set_disturbance_B(Wrench{-w0.force_B, -w0.torque_B});
+    sim.Reset(0, ic);
+    const Vector3d L0 = TotalMomentum(c, sim, u);
+    double worst = 0;
+    for (int k = 0; k < 5000; ++k) {
+      sim.Step(u);
+      worst = std::max(worst, (TotalMomentum(c, sim, u) - L0).norm() / L0.norm());
+    }
+    // Bullet's implicit gyroscopic step is first-order dissipative (docs/model.md): a few %.
+    EXPECT_LT(worst, 0.05);
+  }
+  // 2. Tilts swinging in opposition on a body at rest: the tilt-rate term.
+  {
+    Simulator sim(c);
+    sim.set_sensors_enabled(false);
+    sim.force_options() = ForceOptions{false, false, false, true};
+    InitialCondition ic = HoverAt(Vector3d(0, 0, -500));
+    ic.actuators = {0, 0, 2.4, 2.4, 0, 0};
+    sim.Reset(0, ic);
+    Actuators act;  // the simulator's actuator dynamics, followed alongside for the cancellation
+    act.Reset(c.airframe, ic.actuators);
+    const Vector3d L0 = TotalMomentum(c, sim, act.state());
+    double worst = 0;
+    for (int k = 0; k < 3000; ++k) {
+      const double t = k * 1e-3;
+      const ActuatorVector cmd{0.6 * std::sin(6 * t), -0.6 * std::sin(6 * t), 2.4, 2.4, 0, 0};
+      act.Step(cmd, 1e-3);
+      // The wrench without the gyroscopic terms (no rates), cancelled.
+      const Wrench w0 = sim.aero().Compute(BodyState{}, act.state(), {}, Vector3d::Zero(), sim.force_options());
+      sim.set_disturbance_B(Wrench{-w0.force_B, -w0.torque_B});
+      sim.Step(cmd);
+      ASSERT_EQ(sim.actuator_state()[kTiltL], act.state()[kTiltL]);
+      worst = std::max(worst, (TotalMomentum(c, sim, act.state()) - L0).norm());
+    }
+    const double h_swing = RotorMomentum(c, sim, {0.6, -0.6, 2.4, 2.4, 0, 0}).norm();
+    EXPECT_LT(worst, 1e-2 * h_swing) << worst;  // 1 % of the swing's momentum; 1.6e-5 N m s measured, a flipped sign 4.4e-2
+  }
 }
 
 }  // namespace
