@@ -65,6 +65,7 @@ py::dict RecordDict(const EvalRecord& r) {
   for (const auto& m : r.result.scenario_means) sm.append(MetricsList(m));
   d["scenario_means"] = sm;
   d["failures"] = r.result.failures;
+  d["successes"] = r.result.successes;
   d["feasible"] = r.feasible;
   d["wall_time"] = r.wall_time;
   d["replayed"] = r.replayed;
@@ -105,6 +106,7 @@ void BindTune(py::module_& m) {
       .def_readonly("tuning_seeds", &SweepSpec::tuning_seeds)
       .def_readonly("heldout_seeds", &SweepSpec::heldout_seeds)
       .def_readonly("failure_penalty", &SweepSpec::failure_penalty)
+      .def_readonly("notes", &SweepSpec::notes)
       .def_property_readonly("params", [](const SweepSpec& s) {
         py::list l;
         for (const auto& p : s.space.params()) {
@@ -115,6 +117,7 @@ void BindTune(py::module_& m) {
           d["upper"] = p.upper;
           d["scale"] = p.scale == Scale::kLog ? "log" : "lin";
           d["initial"] = p.initial;
+          d["base"] = p.base;
           l.append(d);
         }
         return l;
@@ -230,6 +233,8 @@ void BindTune(py::module_& m) {
             d["best_feasible"] = res.best_feasible;
             d["best_start"] = res.best_start;
             d["best_eval"] = res.best_eval;
+            d["best_is_baseline"] = res.best_is_baseline;
+            d["baseline_feasible"] = res.baseline_feasible;
             d["evaluations"] = res.evaluations;
             d["stop_reasons"] = res.stop_reasons;
             return d;
@@ -254,6 +259,12 @@ void BindTune(py::module_& m) {
             d["tuned_cost"] = c.tuned_cost;
             d["baseline_failures"] = c.baseline_failures;
             d["tuned_failures"] = c.tuned_failures;
+            d["baseline_successes"] = c.baseline_successes;
+            d["tuned_successes"] = c.tuned_successes;
+            py::list nb;
+            for (int s : c.normalised_by_tuning_baseline) nb.append(t.spec().scenarios[s].name);
+            d["normalised_by_tuning_baseline"] = nb;
+            d["notes"] = c.notes;
             return d;
           },
           py::arg("x"), "Baseline vs x on the held-out seeds (cost normalised by the held-out baseline).");

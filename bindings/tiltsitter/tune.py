@@ -106,26 +106,38 @@ def _fmt_time(s):
     return f"{s // 3600}h{s // 60 % 60:02d}m" if s >= 3600 else f"{s // 60}m{s % 60:02d}s"
 
 
+NO_FEASIBLE = "(no feasible evaluation)"
+
+
 class Progress:
-    """One line: evaluations, best cost, last cost, ETA (rewritten in place on a terminal)."""
+    """One line: evaluations, best cost, last cost, ETA (rewritten in place on a terminal).
+
+    The best is the lowest feasible cost; until an evaluation is feasible, the lowest cost,
+    marked "(no feasible evaluation)"."""
 
     def __init__(self, total, stream=sys.stderr):
         self.total, self.stream = total, stream
         self.tty = hasattr(stream, "isatty") and stream.isatty()
         self.n = self.new = 0
         self.best = math.inf
+        self.best_feasible = False
         self.t_new = 0.0
+
+    def consider(self, r):
+        if r["feasible"] and not self.best_feasible:
+            self.best, self.best_feasible = r["cost"], True
+        elif r["feasible"] == self.best_feasible:
+            self.best = min(self.best, r["cost"])
 
     def update(self, r):
         self.n += 1
-        if r["feasible"] or not math.isfinite(self.best):
-            self.best = min(self.best, r["cost"])
+        self.consider(r)
         if not r.get("replayed"):
             self.new += 1
             self.t_new += r["wall_time"]
         eta = (self.total - self.n) * self.t_new / self.new if self.new else math.nan
         line = (f"[tune] eval {self.n}/{self.total}  start {r['start']}  cost {r['cost']:.4f}  "
-                f"best {self.best:.4f}  ETA {_fmt_time(eta)}")
+                f"best {self.best:.4f}{'' if self.best_feasible else ' ' + NO_FEASIBLE}  ETA {_fmt_time(eta)}")
         if self.tty:
             self.stream.write("\r" + line + "\033[K")
         else:
@@ -163,6 +175,38 @@ def _plot_convergence(records, path):
     tmp.replace(path)
 
 
+def _best_where(result):
+    """Which point is best: an evaluation, or the baseline; with the feasibility marker."""
+    where = ("the baseline (the base values; no evaluation was better)" if result["best_is_baseline"]
+             else f"start {result['best_start']}, evaluation {result['best_eval']}")
+    return where + ("" if result["best_feasible"] else " " + NO_FEASIBLE)
+
+
+def _finite_or_none(v):
+    """NaN (a mean over no successful flight) as JSON null."""
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    if isinstance(v, dict):
+        return {k: _finite_or_none(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_finite_or_none(x) for x in v]
+    return v
+
+
+def best_header(sweep_path, sweep, result, best_x, held=None):
+    """best.toml's comment header: the run, the best point, what a reader should know."""
+    text = (f"tiltsitter tune {sweep_path.name}: {sweep.algorithm}, {result['evaluations']} evaluations\n"
+            f"best: {_best_where(result)}\n"
+            f"cost {result['best_cost']:.6g} on the tuning seeds (baseline 1)")
+    if held is None:
+        text += "; held-out comparison not done\n"
+    else:
+        text += f"; held-out {held['tuned_cost']:.6g} vs baseline {held['baseline_cost']:.6g}\n"
+    text += "".join(f"{p['name']} ({p['path']}) = {x!r}\n" for p, x in zip(sweep.params, best_x))
+    notes = list(sweep.notes) + (list(held["notes"]) if held else [])
+    return text + "".join(f"note: {n}\n" for n in notes)
+
+
 def report_text(sweep, result, held, best_x):
     lines = [f"# Tuning report: {sweep.name or Path(sweep.origin).stem}", "",
              f"sweep `{sweep.origin}`, algorithm {sweep.algorithm}"
@@ -170,25 +214,37 @@ def report_text(sweep, result, held, best_x):
              + f", {result['evaluations']} evaluations ({sweep.starts} start(s), stop: "
              + ", ".join(result["stop_reasons"]) + ")",
              f"tuning seeds {list(sweep.tuning_seeds)}, held-out seeds {list(sweep.heldout_seeds)}", "",
-             "## Parameters", "", "| parameter | path | base | tuned | bounds |", "|---|---|---|---|---|"]
+             f"best: {_best_where(result)}", "",
+             "## Parameters", "", "| parameter | path | base | initial | tuned | bounds |",
+             "|---|---|---|---|---|---|"]
     for p, x in zip(sweep.params, best_x):
-        lines.append(f"| {p['name']} | `{p['path']}` | {p['initial']:.6g} | {x:.6g} | "
+        lines.append(f"| {p['name']} | `{p['path']}` | {p['base']:.6g} | {p['initial']:.6g} | {x:.6g} | "
                      f"[{p['lower']:g}, {p['upper']:g}] {p['scale']} |")
     change = 100.0 * (held["tuned_cost"] - held["baseline_cost"]) / held["baseline_cost"]
+    n = len(sweep.heldout_seeds)
     lines += ["", "## Held-out seeds", "",
               f"cost on the tuning seeds: {result['best_cost']:.4f} (baseline 1)"
-              + ("" if result["best_feasible"] else " — no evaluation met the constraints"),
+              + ("" if result["best_feasible"] else f" {NO_FEASIBLE}: no evaluation met the constraints"),
               f"cost on the held-out seeds: baseline {held['baseline_cost']:.4f}, tuned {held['tuned_cost']:.4f} "
               f"({change:+.1f} %); failed flights: baseline {held['baseline_failures']}, "
               f"tuned {held['tuned_failures']}", ""]
+    notes = list(sweep.notes) + list(held["notes"])
+    if notes:
+        lines += [f"Note: {x}" for x in notes] + [""]
+    lines += ["Metric means: success and progress over every flight, the others over the successful flights "
+              "only (— where none succeeded).", ""]
     for i, s in enumerate(sweep.scenarios):
         weights = dict(s["metrics"])
         lines += [f"### {s['name']} (weight {s['weight']:g})", "",
+                  f"successful flights: baseline {held['baseline_successes'][i]} of {n}, "
+                  f"tuned {held['tuned_successes'][i]} of {n}", "",
                   "| metric | weight | baseline | tuned | change |", "|---|---|---|---|---|"]
         for k, m in enumerate(METRIC_NAMES):
             b, t = held["baseline_means"][i][k], held["tuned_means"][i][k]
-            ch = f"{100 * (t - b) / abs(b):+.1f} %" if b else "—"
-            lines.append(f"| {m} | {weights.get(m, '')} | {b:.4g} | {t:.4g} | {ch} |")
+            ok = math.isfinite(b) and math.isfinite(t)
+            ch = f"{100 * (t - b) / abs(b):+.1f} %" if ok and b else "—"
+            show = lambda v: f"{v:.4g}" if math.isfinite(v) else "—"  # noqa: E731
+            lines.append(f"| {m} | {weights.get(m, '')} | {show(b)} | {show(t)} | {ch} |")
         lines.append("")
     return "\n".join(lines)
 
@@ -267,6 +323,8 @@ def cmd_tune(args):
         where = f"dask {args.dask}" if args.dask else f"{threads} thread(s)"
         print(f"tuning {', '.join(names)} with {sweep.algorithm}: {len(sweep.scenarios)} scenario(s) x "
               f"{len(sweep.tuning_seeds)} seed(s) per evaluation on {where}; output in {out}/")
+        for note in sweep.notes:
+            print(f"note: {note}")
         t0 = time.time()
         flights = tuner.baseline(baseline)
         if baseline is None:
@@ -277,8 +335,8 @@ def cmd_tune(args):
             print(f"resuming: {len(history)} evaluation(s) recorded in {hist_path}")
         progress = Progress(sweep.maxeval * sweep.starts)
         progress.n = len(history)
-        feasible = [r["cost"] for r in history if r["feasible"]]
-        progress.best = min(feasible) if feasible else math.inf
+        for r in history:
+            progress.consider(r)
 
         def on_eval(r):
             records.append(r)
@@ -288,15 +346,18 @@ def cmd_tune(args):
         result = tuner.run(history, on_eval)
         progress.done()
         best_x = result["best_x"]
+        # The tuning result first: a held-out comparison that fails loses nothing of it.
+        write_file_atomic(str(out / "best.toml"),
+                          sweep.tuned_toml(best_x, best_header(sweep_path, sweep, result, best_x)))
         held = tuner.held_out(best_x)
-        header = (f"tiltsitter tune {sweep_path.name}: {sweep.algorithm}, {result['evaluations']} evaluations\n"
-                  f"cost {result['best_cost']:.6g} on the tuning seeds (baseline 1); held-out "
-                  f"{held['tuned_cost']:.6g} vs baseline {held['baseline_cost']:.6g}\n"
-                  + "".join(f"{p['name']} ({p['path']}) = {x!r}\n" for p, x in zip(sweep.params, best_x)))
-        write_file_atomic(str(out / "best.toml"), sweep.tuned_toml(best_x, header))
-        write_file_atomic(str(out / "heldout.json"), json.dumps(
+        write_file_atomic(str(out / "best.toml"),
+                          sweep.tuned_toml(best_x, best_header(sweep_path, sweep, result, best_x, held)))
+        write_file_atomic(str(out / "heldout.json"), json.dumps(_finite_or_none(
             {"best_x": dict(zip(names, best_x)), "result": result, "heldout": held,
-             "metrics": list(METRIC_NAMES), "scenarios": [s["name"] for s in sweep.scenarios]}, indent=2))
+             "metrics": list(METRIC_NAMES), "scenarios": [s["name"] for s in sweep.scenarios],
+             "notes": list(sweep.notes) + list(held["notes"]),
+             "means": "success, progress: over every flight; the others: over the successful flights only "
+                      "(null where none succeeded)"}), indent=2, allow_nan=False))
         write_file_atomic(str(out / "report.md"), report_text(sweep, result, held, best_x))
         _plot_convergence(sorted(records, key=lambda r: (r["start"], r["eval"])), out / "convergence.png")
     except Exception:
@@ -314,11 +375,14 @@ def cmd_tune(args):
     finally:
         if runner is not None:
             runner.close()
-    print(f"best (start {result['best_start']}, evaluation {result['best_eval']}): "
+    where = _best_where(result).replace(" " + NO_FEASIBLE, "")
+    print(f"best ({where}){'' if result['best_feasible'] else ' ' + NO_FEASIBLE}: "
           + ", ".join(f"{n} = {x:.6g}" for n, x in zip(names, best_x)))
     print(f"cost on the tuning seeds {result['best_cost']:.4f} (baseline 1); held-out seeds: "
           f"tuned {held['tuned_cost']:.4f} vs baseline {held['baseline_cost']:.4f}; "
           f"{time.time() - t0:.1f} s")
+    for note in held["notes"]:
+        print(f"note: {note}")
     print(f"history, best.toml, report.md and convergence.png in {out}/")
     return 0
 

@@ -103,8 +103,10 @@ std::vector<FlightJob> Objective::Jobs(const std::vector<Override>& overrides,
   return jobs;
 }
 
-void Objective::SetBaseline(const std::vector<Metrics>& flights, int num_seeds) {
+std::vector<int> Objective::SetBaseline(const std::vector<Metrics>& flights, int num_seeds,
+                                        const std::vector<Metrics>* fallback_means) {
   base_means_.assign(scenarios_.size(), Metrics{});
+  std::vector<int> fell_back;
   for (size_t s = 0; s < scenarios_.size(); ++s) {
     int ok = 0;
     for (int k = 0; k < num_seeds; ++k) {
@@ -113,18 +115,26 @@ void Objective::SetBaseline(const std::vector<Metrics>& flights, int num_seeds) 
       ++ok;
       for (int i = 0; i < kNumMetrics; ++i) base_means_[s][i] += m[i];
     }
-    if (ok == 0)
-      throw ConfigError("scenario " + scenarios_[s].name + ": every baseline flight fails; nothing to normalise "
-                        "the metrics by (change the base parameters, the wind or the time limit)");
+    if (ok == 0) {
+      if (!fallback_means || fallback_means->size() != scenarios_.size())
+        throw ConfigError("scenario " + scenarios_[s].name + ": every baseline flight fails; nothing to normalise "
+                          "the metrics by (change the base parameters, the wind or the time limit)");
+      base_means_[s] = (*fallback_means)[s];
+      fell_back.push_back(static_cast<int>(s));
+      continue;
+    }
     for (int i = 0; i < kNumMetrics; ++i) base_means_[s][i] /= ok;
   }
   has_baseline_ = true;
   base_raw_ = 1.0;
   base_raw_ = RawCost(flights, num_seeds);
+  return fell_back;
 }
 
 double Objective::FlightCost(int s, const Metrics& m) const {
-  if (m[0] != 1.0) return penalty_ * (2.0 - std::clamp(m[1], 0.0, 1.0));
+  // A failure costs at least 1.5 P, a success at most P: a flight that runs to its time limit
+  // (progress 1) costs more than any success, and a later failure less than an earlier one.
+  if (m[0] != 1.0) return penalty_ * (2.0 - 0.5 * std::clamp(m[1], 0.0, 1.0));
   double sum = 0, wsum = 0;
   for (const auto& [i, w] : scenarios_[s].metrics) {
     const double f = kMetricFloors[i];
@@ -151,18 +161,43 @@ double Objective::RawCost(const std::vector<Metrics>& flights, int num_seeds) co
 Evaluation Objective::Reduce(const std::vector<Metrics>& flights, int num_seeds) const {
   Evaluation e;
   e.cost = RawCost(flights, num_seeds) / base_raw_;
+  const int i_success = MetricIndex("success"), i_progress = MetricIndex("progress");
   e.scenario_means.assign(scenarios_.size(), Metrics{});
-  for (size_t s = 0; s < scenarios_.size(); ++s)
+  e.successes.assign(scenarios_.size(), 0);
+  for (size_t s = 0; s < scenarios_.size(); ++s) {
+    Metrics& mean = e.scenario_means[s];
+    int ok = 0;
     for (int k = 0; k < num_seeds; ++k) {
       const Metrics& m = flights[s * num_seeds + k];
-      e.failures += m[0] != 1.0;
-      for (int i = 0; i < kNumMetrics; ++i) e.scenario_means[s][i] += m[i] / num_seeds;
+      mean[i_success] += m[i_success] / num_seeds;
+      mean[i_progress] += m[i_progress] / num_seeds;
+      if (m[0] != 1.0) {
+        ++e.failures;
+        continue;
+      }
+      ++ok;
+      for (int i = 0; i < kNumMetrics; ++i)
+        if (i != i_success && i != i_progress) mean[i] += m[i];
     }
+    for (int i = 0; i < kNumMetrics; ++i)
+      if (i != i_success && i != i_progress)
+        mean[i] = ok > 0 ? mean[i] / ok : std::numeric_limits<double>::quiet_NaN();
+    e.successes[s] = ok;
+  }
   for (const auto& c : constraints_) {
     double v = -std::numeric_limits<double>::infinity();
-    for (size_t s = 0; s < scenarios_.size(); ++s)
-      if (c.scenario < 0 || c.scenario == static_cast<int>(s)) v = std::max(v, e.scenario_means[s][c.metric]);
-    e.constraints.push_back(v - c.max);
+    for (size_t s = 0; s < scenarios_.size(); ++s) {
+      if (c.scenario >= 0 && c.scenario != static_cast<int>(s)) continue;
+      const int ok = e.successes[s];
+      double g = e.scenario_means[s][c.metric] - c.max;
+      if (ok < num_seeds) {
+        // A failed flight violates the constraint: its metric is no measurement to compare.
+        const double failed = static_cast<double>(num_seeds - ok) / num_seeds;
+        g = (std::isnan(g) ? 0.0 : std::max(g, 0.0)) + failed;
+      }
+      v = std::max(v, g);
+    }
+    e.constraints.push_back(v);
   }
   return e;
 }

@@ -134,6 +134,12 @@ std::vector<double> ParameterSpace::Initial() const {
   return x;
 }
 
+std::vector<double> ParameterSpace::Base() const {
+  std::vector<double> x;
+  for (const auto& p : params_) x.push_back(p.base);
+  return x;
+}
+
 std::vector<Override> ParameterSpace::Overrides(const std::vector<double>& x) const {
   std::vector<Override> o;
   for (size_t i = 0; i < params_.size(); ++i) o.emplace_back(params_[i].path, x[i]);

@@ -14,7 +14,7 @@ const std::vector<AlgorithmInfo>& Algorithms() {
   static const std::vector<AlgorithmInfo> kAlgorithms = {
       {"LN_BOBYQA", nlopt::LN_BOBYQA, false, true},     {"LN_SBPLX", nlopt::LN_SBPLX, false, true},
       {"LN_COBYLA", nlopt::LN_COBYLA, true, true},      {"LN_NELDERMEAD", nlopt::LN_NELDERMEAD, false, true},
-      {"GN_DIRECT_L", nlopt::GN_DIRECT_L, false, false}, {"GN_CRS2_LM", nlopt::GN_CRS2_LM, false, false},
+      {"GN_DIRECT_L", nlopt::GN_DIRECT_L, false, false, false}, {"GN_CRS2_LM", nlopt::GN_CRS2_LM, false, false},
       {"GN_ISRES", nlopt::GN_ISRES, true, false},       {"G_MLSL_LDS", nlopt::G_MLSL_LDS, false, false},
   };
   return kAlgorithms;
@@ -250,6 +250,7 @@ ParameterSpace ReadParams(Reader& r, const toml::table& doc, const SimConfig& ba
       ok = false;
     }
     if (!ok) continue;
+    p.base = fields[p.path];
     if (r.Real(*t, P, "initial", p.initial)) {
       if (p.initial < p.lower || p.initial > p.upper) {
         r.Error(t->get("initial"), P + "initial",

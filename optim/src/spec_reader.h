@@ -21,6 +21,7 @@ struct AlgorithmInfo {
   nlopt::algorithm alg;
   bool constraints;  // accepts inequality constraints
   bool local;        // usable as G_MLSL_LDS's local optimizer
+  bool uses_start = true;  // starts from the given point (GN_DIRECT_L: the cube's centre, no random numbers)
 };
 
 // nullptr for an unknown name.

@@ -229,6 +229,42 @@ SweepSpec LoadSweep(const std::string& text, const std::string& origin) {
                 "\" takes no constraints (use LN_COBYLA or GN_ISRES)");
     }
   }
+  // A deterministic algorithm that ignores the start point would repeat start 0's search in every start.
+  if (const AlgorithmInfo* a = FindAlgorithm(s.algorithm); a && !a->uses_start && s.starts > 1)
+    r.Error(sw->get("starts"), "sweep.starts",
+            " = " + std::to_string(s.starts) + ": algorithm = \"" + s.algorithm +
+                "\" ignores the start point and draws no random numbers, so every start would repeat the same "
+                "search (use starts = 1)");
+  // A scenario that flies a wind preset replaces the base's [wind] (FlyMetrics): wind.* would change no flight.
+  auto preset_scenarios = [&] {
+    std::string list;
+    for (const auto& sc : s.scenarios)
+      if (sc.wind != "base")
+        list += (list.empty() ? "" : ", ") + sc.name + " (" +
+                (sc.wind.empty() ? "\"" + MakeScenario(sc.name).default_wind + "\", its default" : "\"" + sc.wind + "\"") +
+                ")";
+    return list;
+  };
+  if (pt)
+    for (const auto& p : s.space.params()) {
+      if (p.path.rfind("wind.", 0) != 0) continue;
+      const std::string presets = preset_scenarios();
+      if (presets.empty()) continue;
+      const toml::table* t = (*pt)[p.name].as_table();
+      r.Error(t ? t->get("path") : nullptr, "params." + p.name + ".path",
+              " = \"" + p.path + "\": has no effect: scenario(s) " + presets +
+                  " fly a wind preset, which replaces the base's [wind]; tune wind.* only with wind = \"base\" in "
+                  "every scenario");
+    }
+  if (r.errors.empty() && !s.base_toml.empty() && !s.scenarios.empty()) {
+    const toml::table base_doc = internal::ParseDocument(s.base_toml, s.base_path);
+    const std::string presets = preset_scenarios();
+    bool all_presets = true;
+    for (const auto& sc : s.scenarios) all_presets = all_presets && sc.wind != "base";
+    if (base_doc.contains("wind") && all_presets)
+      s.notes.push_back(s.base_path + ": its [wind] is flown by no scenario: " + presets +
+                        " fly a wind preset (wind = \"base\" in a scenario flies the base's wind)");
+  }
   if (s.algorithm == "LN_BOBYQA" && pt && pt->size() == 1)
     r.Error(sw ? sw->get("algorithm") : nullptr, "sweep.algorithm",
             " = \"LN_BOBYQA\": needs at least 2 parameters (use LN_SBPLX or LN_COBYLA for one)");
@@ -269,6 +305,7 @@ std::vector<Metrics> Tuner::Baseline(const std::vector<Metrics>* flights) {
     f = runner_(jobs);
   }
   objective_.SetBaseline(f, static_cast<int>(spec_.tuning_seeds.size()));
+  baseline_eval_ = objective_.Reduce(f, static_cast<int>(spec_.tuning_seeds.size()));
   return f;
 }
 
@@ -415,21 +452,30 @@ TuneResult Tuner::Run(const std::vector<EvalRecord>& history, const std::functio
     res.stop_reasons.push_back(ResultName(r));
   }
   // Best: the lowest cost among the feasible evaluations (earliest on ties);
-  // without any feasible one, the lowest cost.
+  // without any feasible one, the lowest cost. The baseline (flown on the
+  // tuning seeds, cost 1) is a candidate after the evaluations: an algorithm
+  // that never flies the base point (GN_DIRECT_L, a start point elsewhere)
+  // cannot end worse than the untuned base.
+  EvalRecord base;
+  base.start = base.eval = -1;
+  base.x = spec_.space.Base();
+  base.result = baseline_eval_;
+  for (double g : base.result.constraints) base.feasible = base.feasible && g <= 0;
+  all.push_back(base);
   const EvalRecord* best = nullptr;
   for (const auto& r : all) {
     if (!best || (r.feasible && !best->feasible) ||
         (r.feasible == best->feasible && r.result.cost < best->result.cost))
       best = &r;
   }
-  res.evaluations = static_cast<int>(all.size());
-  if (best) {
-    res.best_x = best->x;
-    res.best_cost = best->result.cost;
-    res.best_feasible = best->feasible;
-    res.best_start = best->start;
-    res.best_eval = best->eval;
-  }
+  res.evaluations = static_cast<int>(all.size()) - 1;
+  res.best_x = best->x;
+  res.best_cost = best->result.cost;
+  res.best_feasible = best->feasible;
+  res.best_start = best->start;
+  res.best_eval = best->eval;
+  res.best_is_baseline = best == &all.back();
+  res.baseline_feasible = base.feasible;
   return res;
 }
 
@@ -443,10 +489,26 @@ Tuner::Comparison Tuner::HeldOut(const std::vector<double>& x) {
   const std::vector<Metrics> base_f(flights.begin(), flights.begin() + jobs.size() / 2);
   const std::vector<Metrics> tuned_f(flights.begin() + jobs.size() / 2, flights.end());
   Comparison c;
-  held.SetBaseline(base_f, ns);
+  auto seed_list = [](const std::vector<std::uint64_t>& seeds) {
+    std::string t;
+    for (std::uint64_t v : seeds) t += (t.empty() ? "[" : ", ") + std::to_string(v);
+    return t + "]";
+  };
+  try {
+    c.normalised_by_tuning_baseline =
+        held.SetBaseline(base_f, ns, objective_.has_baseline() ? &objective_.baseline_means() : nullptr);
+  } catch (const ConfigError& e) {  // no tuning baseline to fall back on
+    throw ConfigError("held-out seeds " + seed_list(spec_.heldout_seeds) + ": " + e.what());
+  }
+  for (int s : c.normalised_by_tuning_baseline)
+    c.notes.push_back("scenario " + spec_.scenarios[s].name + ": every baseline flight on the held-out seeds " +
+                      seed_list(spec_.heldout_seeds) + " fails; its metrics are normalised by the baseline's means "
+                      "on the tuning seeds " + seed_list(spec_.tuning_seeds) + " instead");
   const Evaluation eb = held.Reduce(base_f, ns), et = held.Reduce(tuned_f, ns);
   c.baseline_means = eb.scenario_means;
   c.tuned_means = et.scenario_means;
+  c.baseline_successes = eb.successes;
+  c.tuned_successes = et.successes;
   c.baseline_cost = eb.cost;
   c.tuned_cost = et.cost;
   c.baseline_failures = eb.failures;

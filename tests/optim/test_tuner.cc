@@ -209,8 +209,9 @@ TEST(Objective, BaselineCostsOneAndFailuresAreFiniteAndGraded) {
   // Halving the error: (0.1 + 0.01) / (0.2 + 0.01) on a weight of 2 of 3.
   Metrics better = ok;
   better[MetricIndex("pos_error_rms")] = 0.1;
-  const double raw_base = (1.0 + P * (2 - 0.9)) / 2;
-  const double raw_better = ((2.0 * 0.11 / 0.21 + 1.0) / 3.0 + P * (2 - 0.9)) / 2;
+  // A failure costs P (2 - progress / 2).
+  const double raw_base = (1.0 + P * (2 - 0.5 * 0.9)) / 2;
+  const double raw_better = ((2.0 * 0.11 / 0.21 + 1.0) / 3.0 + P * (2 - 0.5 * 0.9)) / 2;
   EXPECT_NEAR(obj.Reduce({better, failed_late}, 2).cost, raw_better / raw_base, 1e-14);
   // Failures: finite, above any success, earlier failures cost more.
   const double c_early = obj.Reduce({failed_early, failed_early}, 2).cost;
@@ -223,6 +224,101 @@ TEST(Objective, BaselineCostsOneAndFailuresAreFiniteAndGraded) {
   // Every baseline flight failing: no normalisation possible, a clear error.
   Objective obj2(SimConfig{}, {sc}, {}, P);
   EXPECT_THROW(obj2.SetBaseline({failed_late, failed_late}, 2), ConfigError);
+}
+
+// A flight that fails by running to its time limit (progress 1) used to cost exactly P, the same
+// as a success capped at P; every failure must cost more than any success, later ones less.
+TEST(Objective, AFailureAtTheTimeLimitCostsMoreThanAnySuccess) {
+  ScenarioSpec sc;
+  sc.name = "hover";
+  sc.metrics = {{MetricIndex("pos_error_rms"), 1.0}};
+  const double P = 10.0;
+  Objective obj(SimConfig{}, {sc}, {}, P);
+  Metrics ok{};
+  ok[0] = ok[1] = 1;
+  ok[MetricIndex("pos_error_rms")] = 0.2;
+  obj.SetBaseline({ok}, 1);
+  Metrics awful = ok;  // capped at P
+  awful[MetricIndex("pos_error_rms")] = 1e300;
+  Metrics timed_out = FailedMetrics(), late = FailedMetrics(), at_start = FailedMetrics();
+  timed_out[1] = 1.0;
+  late[1] = 0.9;
+  const double c_awful = obj.Reduce({awful}, 1).cost, c_timeout = obj.Reduce({timed_out}, 1).cost;
+  const double c_late = obj.Reduce({late}, 1).cost, c_start = obj.Reduce({at_start}, 1).cost;
+  EXPECT_EQ(c_awful, P);  // the baseline's raw cost is 1
+  EXPECT_GT(c_timeout, c_awful);
+  EXPECT_LT(c_timeout, c_late);
+  EXPECT_LT(c_late, c_start);
+  EXPECT_EQ(c_start, 2 * P);  // invalid parameters: a failure at t = 0
+}
+
+// The metric means and the constraints leave failed flights out: a failed take-off has no
+// hand-over (handover_time = -1), which used to pull the mean down and satisfy handover_time <= max.
+TEST(Objective, MeansAndConstraintsLeaveFailedFlightsOut) {
+  ScenarioSpec sc;
+  sc.name = "pivot_takeoff";
+  sc.metrics = {{MetricIndex("overshoot_deg"), 1.0}};
+  const int ih = MetricIndex("handover_time");
+  ConstraintSpec con{"handover", ih, -1, 1.4};
+  Objective obj(SimConfig{}, {sc}, {con}, 10.0);
+  Metrics ok{};
+  ok[0] = ok[1] = 1;
+  ok[ih] = 1.2;
+  ok[MetricIndex("overshoot_deg")] = 2.0;
+  Metrics slow = ok;
+  slow[ih] = 1.5;
+  Metrics failed = FailedMetrics();
+  failed[1] = 0.3;
+  obj.SetBaseline({ok, ok}, 2);
+  // Every flight succeeds: g = mean - max.
+  const Evaluation all_ok = obj.Reduce({ok, slow}, 2);
+  EXPECT_EQ(all_ok.scenario_means[0][ih], (1.2 + 1.5) / 2);
+  EXPECT_EQ(all_ok.constraints[0], (1.2 + 1.5) / 2 - 1.4);
+  EXPECT_EQ(all_ok.successes, std::vector<int>{2});
+  // One of two fails: the means are the successful flight's, success and progress over both.
+  const Evaluation half = obj.Reduce({failed, slow}, 2);
+  EXPECT_EQ(half.scenario_means[0][ih], 1.5);
+  EXPECT_EQ(half.scenario_means[0][0], 0.5);
+  EXPECT_EQ(half.scenario_means[0][1], (0.3 + 1.0) / 2);
+  EXPECT_EQ(half.successes, std::vector<int>{1});
+  EXPECT_EQ(half.failures, 1);
+  // Violated: by the successful flight's excess plus the failed fraction.
+  EXPECT_DOUBLE_EQ(half.constraints[0], (1.5 - 1.4) + 0.5);
+  // A flight that meets the bound does not make up for a failed one.
+  const Evaluation half_ok = obj.Reduce({ok, failed}, 2);
+  EXPECT_EQ(half_ok.scenario_means[0][ih], 1.2);
+  EXPECT_EQ(half_ok.constraints[0], 0.5);
+  // Nothing succeeded: no mean (NaN), the constraint violated by the failed fraction 1.
+  const Evaluation none = obj.Reduce({failed, failed}, 2);
+  EXPECT_TRUE(std::isnan(none.scenario_means[0][ih]));
+  EXPECT_TRUE(std::isnan(none.scenario_means[0][MetricIndex("overshoot_deg")]));
+  EXPECT_EQ(none.constraints[0], 1.0);
+  EXPECT_EQ(none.successes, std::vector<int>{0});
+}
+
+// A scenario whose baseline flights all fail takes the given fallback means (the held-out
+// comparison passes the tuning baseline's) instead of throwing.
+TEST(Objective, ABaselineThatFailsEverywhereTakesTheFallbackMeans) {
+  ScenarioSpec a, b;
+  a.name = "hover";
+  b.name = "sharp_turn";
+  a.metrics = b.metrics = {{MetricIndex("pos_error_rms"), 1.0}};
+  Objective obj(SimConfig{}, {a, b}, {}, 10.0);
+  Metrics ok{};
+  ok[0] = ok[1] = 1;
+  ok[MetricIndex("pos_error_rms")] = 0.2;
+  Metrics fallback = ok;
+  fallback[MetricIndex("pos_error_rms")] = 0.4;
+  const std::vector<Metrics> fb = {fallback, fallback};
+  const Metrics failed = FailedMetrics();
+  const std::vector<int> used = obj.SetBaseline({ok, failed}, 1, &fb);
+  EXPECT_EQ(used, std::vector<int>{1});
+  EXPECT_EQ(obj.baseline_means()[0][MetricIndex("pos_error_rms")], 0.2);  // its own
+  EXPECT_EQ(obj.baseline_means()[1][MetricIndex("pos_error_rms")], 0.4);  // the fallback
+  EXPECT_EQ(obj.Reduce({ok, failed}, 1).cost, 1.0);
+  // A success in the second scenario is normalised by the fallback: (0.2 + 0.01) / (0.4 + 0.01).
+  const double raw_base = (1.0 + 10.0 * 2.0) / 2, raw = (1.0 + 0.21 / 0.41) / 2;
+  EXPECT_NEAR(obj.Reduce({ok, ok}, 1).cost, raw / raw_base, 1e-15);
 }
 
 TEST(Tuner, ResumeReplaysTheHistoryAndEndsWhereAFullRunEnds) {
@@ -296,4 +392,121 @@ TEST(Tuner, TunedTomlReadsBackExactlyWithTheBaseFile) {
   const SimConfig same = ApplyOverrides(s.base, s.space.Overrides(s.space.Initial()), "x");
   EXPECT_EQ(same.controller.schedule.tilt.center, s.base.controller.schedule.tilt.center);
   EXPECT_EQ(same.controller.schedule.elevon.width, s.base.controller.schedule.elevon.width);
+}
+
+// GN_DIRECT_L starts at the cube's centre, never at the base point: the baseline (cost 1 on the
+// tuning seeds) is a candidate, so best.toml is never worse than the untuned base.
+TEST(Tuner, TheBaselineIsACandidateForBest) {
+  const std::string text = Replace(SmallSweep("GN_DIRECT_L", 3), ", pos_error_rms = 1.0 }", " }");
+  Tuner t(LoadSweep(text, "small.toml"), 2);
+  t.Baseline();
+  std::vector<EvalRecord> recs;
+  const TuneResult r = t.Run({}, [&](const EvalRecord& e) { recs.push_back(e); });
+  ASSERT_EQ(recs.size(), 3u);
+  for (const auto& e : recs) {
+    EXPECT_NE(e.x, t.spec().space.Base());  // DIRECT never flew the base point...
+    EXPECT_GT(e.result.cost, 1.0);          // ...and found nothing better in 3 evaluations
+  }
+  EXPECT_EQ(r.evaluations, 3);
+  EXPECT_TRUE(r.best_is_baseline);
+  EXPECT_EQ(r.best_cost, 1.0);
+  EXPECT_EQ(r.best_x, t.spec().space.Base());
+  EXPECT_EQ(r.best_start, -1);
+  EXPECT_TRUE(r.best_feasible);
+  // A local method flies the base point first (cost exactly 1): that evaluation wins the tie.
+  TuneResult local;
+  const auto h = RunSweep(SmallSweep("LN_SBPLX", 1), 1, &local);
+  ASSERT_EQ(h.size(), 1u);
+  EXPECT_EQ(h[0].result.cost, 1.0);
+  EXPECT_FALSE(local.best_is_baseline);
+  EXPECT_EQ(local.best_start, 0);
+  EXPECT_EQ(local.best_eval, 0);
+}
+
+// GN_DIRECT_L is deterministic and ignores the start point: a second start repeats the first.
+TEST(Sweep, ADeterministicAlgorithmThatIgnoresTheStartTakesOneStart) {
+  ExpectSweepError(SmallSweep("GN_DIRECT_L", 5, "starts = 2\n"),
+                   {"bad.toml:", "sweep.starts", " = 2", "GN_DIRECT_L", "ignores the start point", "starts = 1"});
+  EXPECT_NO_THROW(LoadSweep(SmallSweep("GN_DIRECT_L", 5, "starts = 1\n"), "ok.toml"));
+  EXPECT_NO_THROW(LoadSweep(SmallSweep("GN_CRS2_LM", 5, "starts = 2\n"), "ok.toml"));
+}
+
+// A scenario's wind preset replaces the base's [wind]: a wind.* parameter would change no flight.
+TEST(Sweep, WindParametersNeedEveryScenarioToFlyTheBaseWind) {
+  const std::string wind_param = "[params.gust]\npath = \"wind.gust_amplitude\"\nlower = 0.0\nupper = 5.0\n";
+  const std::string text = Replace(SmallSweep("LN_SBPLX"), "[scenarios.pivot_takeoff]\n",
+                                   wind_param + "[scenarios.pivot_takeoff]\n");
+  ExpectSweepError(text, {"bad.toml:", "params.gust.path", "wind.gust_amplitude", "has no effect",
+                          "pivot_takeoff (\"paper_outdoor\", its default)", "wind = \"base\""});
+  ExpectSweepError(Replace(text, "[scenarios.pivot_takeoff]\n", "[scenarios.pivot_takeoff]\nwind = \"calm\"\n"),
+                   {"params.gust.path", "pivot_takeoff (\"calm\")"});
+  const std::string base_wind =
+      Replace(text, "[scenarios.pivot_takeoff]\n", "[scenarios.pivot_takeoff]\nwind = \"base\"\n");
+  const SweepSpec s = LoadSweep(base_wind, "ok.toml");
+  // ...and then it is flown: two gust amplitudes give two different flights.
+  Tuner t(s, 2);
+  const auto& p = s.space.params();
+  ASSERT_EQ(p[0].path, "wind.gust_amplitude");
+  std::vector<double> x0 = s.space.Base(), x1 = x0;
+  x0[0] = 0.0;
+  x1[0] = 5.0;
+  const auto f0 = t.RunLocal(t.objective().Jobs(s.space.Overrides(x0), {1}));
+  const auto f1 = t.RunLocal(t.objective().Jobs(s.space.Overrides(x1), {1}));
+  EXPECT_NE(f0[0], f1[0]);
+}
+
+// A base file's [wind] that no scenario flies is noted (it reaches best.toml's header).
+TEST(Sweep, ABaseWindNoScenarioFliesIsNoted) {
+  const auto dir = std::filesystem::temp_directory_path() / "tiltsitter_base_wind_test";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "base.toml") << "[wind]\nmean_speed = 6.0\n";
+  const std::string origin = (dir / "sweep.toml").string();
+  const std::string text = Replace(SmallSweep(), "maxeval = 5\n", "maxeval = 5\nbase = \"base.toml\"\n");
+  const SweepSpec s = LoadSweep(text, origin);
+  ASSERT_EQ(s.notes.size(), 1u);
+  EXPECT_NE(s.notes[0].find("base.toml: its [wind] is flown by no scenario"), std::string::npos) << s.notes[0];
+  EXPECT_NE(s.notes[0].find("pivot_takeoff (\"paper_outdoor\", its default)"), std::string::npos) << s.notes[0];
+  const SweepSpec flown = LoadSweep(Replace(text, "[scenarios.pivot_takeoff]\n",
+                                            "[scenarios.pivot_takeoff]\nwind = \"base\"\n"), origin);
+  EXPECT_TRUE(flown.notes.empty());
+  EXPECT_TRUE(LoadSweep(SmallSweep(), origin).notes.empty());  // no base file
+  std::filesystem::remove_all(dir);
+}
+
+// Held-out seeds on which every baseline flight fails: reported, normalised by the tuning
+// baseline, not thrown after all the evaluations (the run's results used to be lost).
+TEST(Tuner, AHeldOutBaselineThatFailsEverywhereIsReportedNotThrown) {
+  const auto dir = std::filesystem::temp_directory_path() / "tiltsitter_heldout_fail_test";
+  std::filesystem::create_directories(dir);
+  // Too much pitch damping: the take-off fails in the gusts of seeds 0 and 3, not of 12 and 13.
+  std::ofstream(dir / "gq3.toml") << "[controller.pivot]\ngain_q = 3.0\n";
+  const std::string text =
+      "[sweep]\nbase = \"gq3.toml\"\nalgorithm = \"LN_SBPLX\"\nmaxeval = 1\ntuning_seeds = [12, 13]\n"
+      "heldout_seeds = [0, 3]\n"
+      "[params.theta]\npath = \"controller.pivot.gain_theta\"\nlower = 0.3\nupper = 3.0\nscale = \"log\"\n"
+      "[scenarios.pivot_takeoff]\nmetrics = { overshoot_deg = 1.0, handover_time = 1.0 }\n";
+  Tuner t(LoadSweep(text, (dir / "sweep.toml").string()), 2);
+  t.Baseline();
+  const auto base_x = t.spec().space.Base();
+  Tuner::Comparison c;
+  ASSERT_NO_THROW(c = t.HeldOut(base_x));
+  EXPECT_EQ(c.baseline_failures, 2);
+  EXPECT_EQ(c.baseline_successes, std::vector<int>{0});
+  EXPECT_EQ(c.normalised_by_tuning_baseline, std::vector<int>{0});
+  ASSERT_EQ(c.notes.size(), 1u);
+  EXPECT_NE(c.notes[0].find("held-out seeds [0, 3]"), std::string::npos) << c.notes[0];
+  EXPECT_NE(c.notes[0].find("tuning seeds [12, 13]"), std::string::npos) << c.notes[0];
+  EXPECT_EQ(c.baseline_cost, 1.0);
+  EXPECT_EQ(c.tuned_cost, 1.0);  // the base point flies the same flights
+  // Without a tuning baseline to fall back on: an error naming the held-out seeds.
+  Tuner fresh(LoadSweep(text, (dir / "sweep.toml").string()), 2);
+  try {
+    fresh.HeldOut(base_x);
+    ADD_FAILURE() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("held-out seeds [0, 3]: scenario pivot_takeoff: every baseline flight fails"),
+              std::string::npos)
+        << e.what();
+  }
+  std::filesystem::remove_all(dir);
 }

@@ -1,5 +1,6 @@
 """`tiltsitter tune`: history, best.toml, resume after SIGKILL, Dask, thread counts, bad input."""
 import csv
+import json
 import os
 import signal
 import subprocess
@@ -262,3 +263,55 @@ def test_resume_with_a_corrupt_baseline_names_the_file(tmp_path):
     (out / "baseline.json").unlink()
     r = run(sweep, "--out", out, "--resume")
     assert r.returncode == 1 and "history.csv" in r.stderr and "Traceback" not in r.stderr, r.stderr
+
+
+def test_a_held_out_baseline_that_fails_is_reported_and_the_run_kept(tmp_path):
+    """Every baseline flight fails on the held-out seeds (too much pitch damping in their gusts):
+    the comparison normalises by the tuning baseline and says so; best.toml, report.md and
+    heldout.json are written (the run used to end in an error after all its evaluations, and a
+    --resume failed the same way)."""
+    (tmp_path / "gq3.toml").write_text("[controller.pivot]\ngain_q = 3.0\n")
+    sweep = tmp_path / "sweep.toml"
+    sweep.write_text('[sweep]\nbase = "gq3.toml"\nalgorithm = "LN_SBPLX"\nmaxeval = 2\n'
+                     "tuning_seeds = [12, 13]\nheldout_seeds = [0, 3]\n"
+                     '[params.theta]\npath = "controller.pivot.gain_theta"\nlower = 0.3\nupper = 3.0\nscale = "log"\n'
+                     "[scenarios.pivot_takeoff]\nmetrics = { overshoot_deg = 1.0, handover_time = 1.0 }\n")
+    out = tmp_path / "out"
+    r = run(sweep, "--out", out, "--threads", "2")
+    assert r.returncode == 0, r.stderr
+    note = "every baseline flight on the held-out seeds [0, 3] fails"
+    assert note in r.stdout and "tuning seeds [12, 13]" in r.stdout
+    for f in ("best.toml", "report.md", "heldout.json", "convergence.png"):
+        assert (out / f).is_file(), f
+    held = json.loads((out / "heldout.json").read_text())["heldout"]
+    assert held["normalised_by_tuning_baseline"] == ["pivot_takeoff"]
+    assert held["baseline_failures"] == 2 and held["baseline_successes"] == [0]
+    assert held["baseline_cost"] == 1.0
+    # No successful baseline flight: no mean to show (null), not a mean of failed flights.
+    assert held["baseline_means"][0][_core.METRIC_NAMES.index("handover_time")] is None
+    assert note in (out / "report.md").read_text()
+    assert note in (out / "best.toml").read_text()
+    r = run(sweep, "--out", out, "--resume")
+    assert r.returncode == 0, r.stderr
+
+
+def test_an_infeasible_best_is_marked_and_the_report_shows_base_and_initial(tmp_path):
+    """No evaluation meets handover_time <= 0.01 s: stdout and best.toml say "(no feasible
+    evaluation)"; the report's base column is the base value, next to the initial point."""
+    text = SWEEP.format(alg="LN_COBYLA", maxeval=2, starts=1).replace(
+        'scale = "log"', 'scale = "log"\ninitial = 1.0') + \
+        '[constraints.fast]\nmetric = "handover_time"\nmax = 0.01\n'
+    sweep = tmp_path / "sweep.toml"
+    sweep.write_text(text)
+    out = tmp_path / "out"
+    r = run(sweep, "--out", out)
+    assert r.returncode == 0, r.stderr
+    assert all(x["feasible"] == "0" for x in history(out / "history.csv"))
+    assert "(no feasible evaluation)" in r.stdout
+    header = [ln for ln in (out / "best.toml").read_text().splitlines() if ln.startswith("#")]
+    assert any("(no feasible evaluation)" in ln for ln in header), header
+    base_theta = _core.load_sweep(str(sweep)).params[1]["base"]
+    assert base_theta != 1.0
+    report = (out / "report.md").read_text()
+    assert "| parameter | path | base | initial | tuned | bounds |" in report
+    assert f"| theta | `controller.pivot.gain_theta` | {base_theta:.6g} | 1 |" in report

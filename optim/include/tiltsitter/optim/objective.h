@@ -5,10 +5,16 @@
 //
 // Cost: for each flight, the weighted mean of its metrics normalised by the
 // baseline's, (m + floor) / (m_baseline + floor), capped at the failure
-// penalty P; a failed flight costs P (2 - t_fail / t_max) (graded: later
-// failures cost less, never NaN or inf). Scenario costs are the mean over the
-// seeds; the evaluation cost is the weighted mean over scenarios divided by
-// the baseline's, so the baseline costs exactly 1.
+// penalty P; a failed flight costs P (2 - progress / 2), progress = t_fail /
+// t_max, in [1.5 P, 2 P]: above every success (a flight that runs to the time
+// limit too), graded (later failures cost less), never NaN or inf. Scenario
+// costs are the mean over the seeds; the evaluation cost is the weighted mean
+// over scenarios divided by the baseline's, so the baseline costs exactly 1.
+//
+// Metric means: success and progress over every flight of the scenario, the
+// other metrics over its successful flights only (NaN when none succeeded; a
+// failed flight's metrics are not measurements). A constraint is violated in
+// a scenario where any flight failed.
 #pragma once
 
 #include <array>
@@ -83,11 +89,16 @@ using FlightRunner = std::function<std::vector<Metrics>(const std::vector<Flight
 struct Evaluation {
   double cost = 0.0;                     // baseline = 1
   std::vector<double> constraints;       // g_i(x) <= 0 feasible (one per constraint)
-  std::vector<Metrics> scenario_means;   // per scenario: metric means over the seeds
+  std::vector<Metrics> scenario_means;   // per scenario: success, progress over every seed; the others
+                                         // over the successful flights only (NaN when there are none)
+  std::vector<int> successes;            // per scenario: successful flights (flown evaluations only)
   int failures = 0;                      // failed flights
 };
 
-// A constraint: the seed mean of `metric` in `scenario` (-1: worst scenario) <= max.
+// A constraint: the seed mean of `metric` in `scenario` (-1: worst scenario) <= max. Its value
+// g = mean - max in a scenario whose flights all succeed; in one with failed flights
+// g = max(mean - max, 0) + the fraction of them that failed (> 0: violated; the mean over the
+// successful flights only, left out when none succeeded).
 struct ConstraintSpec {
   std::string name;
   int metric = 0;
@@ -106,9 +117,12 @@ class Objective {
 
   // Jobs of one evaluation: scenario-major, then seed (the reduction order).
   std::vector<FlightJob> Jobs(const std::vector<Override>& overrides, const std::vector<std::uint64_t>& seeds) const;
-  // Sets the baseline from its flights (Jobs(baseline, seeds) order). Throws
-  // ConfigError when every baseline flight of a scenario fails (nothing to normalise by).
-  void SetBaseline(const std::vector<Metrics>& flights, int num_seeds);
+  // Sets the baseline from its flights (Jobs(baseline, seeds) order). When every
+  // baseline flight of a scenario fails there is nothing to normalise its metrics
+  // by: that scenario takes `fallback_means`' (e.g. the tuning baseline's) when
+  // given, otherwise ConfigError. Returns the scenarios that took the fallback.
+  std::vector<int> SetBaseline(const std::vector<Metrics>& flights, int num_seeds,
+                               const std::vector<Metrics>* fallback_means = nullptr);
   bool has_baseline() const { return has_baseline_; }
   // Per-scenario baseline means (successful flights only).
   const std::vector<Metrics>& baseline_means() const { return base_means_; }

@@ -21,6 +21,7 @@ struct Parameter {
   double upper = 1.0;    // file units, > lower
   Scale scale = Scale::kLinear;  // kLog needs lower > 0
   double initial = 0.0;  // file units, in [lower, upper]: first point of start 0
+  double base = 0.0;     // file units: the field's value in the base config (may lie outside the bounds)
 };
 
 // One value to set: config path -> value in file units.
@@ -39,6 +40,8 @@ class ParameterSpace {
   std::vector<double> FromUnit(const std::vector<double>& u) const;
   // The initial point (file units).
   std::vector<double> Initial() const;
+  // The base config's values of the parameters (file units): the baseline's point.
+  std::vector<double> Base() const;
   // path -> value of x.
   std::vector<Override> Overrides(const std::vector<double>& x) const;
 

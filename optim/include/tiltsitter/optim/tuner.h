@@ -38,12 +38,13 @@ struct SweepSpec {
   int maxeval = 100;                // evaluations per start (> 0)
   double maxtime = 0.0;             // s per start (0: no limit; a time limit makes runs irreproducible)
   int local_maxeval = 0;            // G_MLSL_LDS: evaluations per local search (0: no limit)
-  int starts = 1;                   // multi-start count (start 0 at the initial point)
+  int starts = 1;                   // multi-start count (start 0 at the initial point; 1 for GN_DIRECT_L)
   std::uint64_t start_seed = 0;     // other start points and NLopt's RNG
   double xtol_rel = 1e-4;           // on the unit cube
   double ftol_rel = 0.0;
   int population = 0;               // GN_CRS2_LM / GN_ISRES / G_MLSL_LDS (0: NLopt's default)
   double failure_penalty = 10.0;    // P of objective.h (> 1)
+  std::vector<std::string> notes;   // what a reader of the results should know (e.g. a base [wind] no scenario flies)
 };
 
 // Parses and validates a sweep. `origin` names the file in messages and
@@ -67,7 +68,11 @@ struct TuneResult {
   std::vector<double> best_x;    // file units
   double best_cost = 0.0;
   bool best_feasible = true;
-  int best_start = 0, best_eval = 0;
+  int best_start = 0, best_eval = 0;  // -1, -1: the baseline
+  // No evaluation beat the baseline (cost 1 on the tuning seeds, a candidate
+  // like any evaluation, which wins ties): best_x is the base values.
+  bool best_is_baseline = false;
+  bool baseline_feasible = true;  // the baseline meets every constraint
   int evaluations = 0;           // recorded + new
   std::vector<std::string> stop_reasons;  // per start (NLopt result)
 };
@@ -88,6 +93,8 @@ class Tuner {
   // Baseline flights (base config, tuning seeds) -> SetBaseline. `flights`
   // may be given (a resumed run's recorded baseline) to skip flying them.
   std::vector<Metrics> Baseline(const std::vector<Metrics>* flights = nullptr);
+  // The baseline's evaluation (cost 1; its metric means and constraint values). Needs Baseline().
+  const Evaluation& baseline_evaluation() const { return baseline_eval_; }
   // Cost of x (file units) on the tuning seeds.
   Evaluation Evaluate(const std::vector<double>& x);
   // First point of start s (file units): start 0 the initial point, the
@@ -101,10 +108,18 @@ class Tuner {
   TuneResult Run(const std::vector<EvalRecord>& history, const std::function<void(const EvalRecord&)>& on_eval);
 
   // Held-out comparison: flights of the baseline and of x on the held-out seeds.
+  // A scenario whose held-out baseline flights all fail has nothing of its own
+  // to normalise by: its metrics are normalised by the tuning baseline's means
+  // instead, and `notes` says so (the costs stay comparable: the baseline's
+  // is 1 all the same). Without Baseline() first there is no fallback: such a
+  // scenario throws ConfigError naming the held-out seeds.
   struct Comparison {
-    std::vector<Metrics> baseline_means, tuned_means;  // per scenario
+    std::vector<Metrics> baseline_means, tuned_means;  // per scenario (Evaluation::scenario_means)
+    std::vector<int> baseline_successes, tuned_successes;  // per scenario: successful flights
     double baseline_cost = 1.0, tuned_cost = 0.0;      // normalised by the held-out baseline
     int baseline_failures = 0, tuned_failures = 0;
+    std::vector<int> normalised_by_tuning_baseline;    // scenario indices
+    std::vector<std::string> notes;
   };
   Comparison HeldOut(const std::vector<double>& x);
 
@@ -113,6 +128,7 @@ class Tuner {
   Objective objective_;
   std::unique_ptr<ThreadPool> pool_;
   FlightRunner runner_;
+  Evaluation baseline_eval_;
 };
 
 }  // namespace tiltsitter::optim
