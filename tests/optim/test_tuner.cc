@@ -478,10 +478,10 @@ TEST(Sweep, ABaseWindNoScenarioFliesIsNoted) {
 TEST(Tuner, AHeldOutBaselineThatFailsEverywhereIsReportedNotThrown) {
   const auto dir = std::filesystem::temp_directory_path() / "tiltsitter_heldout_fail_test";
   std::filesystem::create_directories(dir);
-  // Too much pitch damping: the take-off fails in the gusts of seeds 0 and 3, not of 12 and 13.
+  // Too much pitch damping: the take-off fails in the gusts of seeds 0 and 3, not of 14 and 28.
   std::ofstream(dir / "gq3.toml") << "[controller.pivot]\ngain_q = 3.0\n";
   const std::string text =
-      "[sweep]\nbase = \"gq3.toml\"\nalgorithm = \"LN_SBPLX\"\nmaxeval = 1\ntuning_seeds = [12, 13]\n"
+      "[sweep]\nbase = \"gq3.toml\"\nalgorithm = \"LN_SBPLX\"\nmaxeval = 1\ntuning_seeds = [14, 28]\n"
       "heldout_seeds = [0, 3]\n"
       "[params.theta]\npath = \"controller.pivot.gain_theta\"\nlower = 0.3\nupper = 3.0\nscale = \"log\"\n"
       "[scenarios.pivot_takeoff]\nmetrics = { overshoot_deg = 1.0, handover_time = 1.0 }\n";
@@ -495,7 +495,7 @@ TEST(Tuner, AHeldOutBaselineThatFailsEverywhereIsReportedNotThrown) {
   EXPECT_EQ(c.normalised_by_tuning_baseline, std::vector<int>{0});
   ASSERT_EQ(c.notes.size(), 1u);
   EXPECT_NE(c.notes[0].find("held-out seeds [0, 3]"), std::string::npos) << c.notes[0];
-  EXPECT_NE(c.notes[0].find("tuning seeds [12, 13]"), std::string::npos) << c.notes[0];
+  EXPECT_NE(c.notes[0].find("tuning seeds [14, 28]"), std::string::npos) << c.notes[0];
   EXPECT_EQ(c.baseline_cost, 1.0);
   EXPECT_EQ(c.tuned_cost, 1.0);  // the base point flies the same flights
   // Without a tuning baseline to fall back on: an error naming the held-out seeds.

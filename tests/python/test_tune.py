@@ -273,14 +273,14 @@ def test_a_held_out_baseline_that_fails_is_reported_and_the_run_kept(tmp_path):
     (tmp_path / "gq3.toml").write_text("[controller.pivot]\ngain_q = 3.0\n")
     sweep = tmp_path / "sweep.toml"
     sweep.write_text('[sweep]\nbase = "gq3.toml"\nalgorithm = "LN_SBPLX"\nmaxeval = 2\n'
-                     "tuning_seeds = [12, 13]\nheldout_seeds = [0, 3]\n"
+                     "tuning_seeds = [14, 28]\nheldout_seeds = [0, 3]\n"
                      '[params.theta]\npath = "controller.pivot.gain_theta"\nlower = 0.3\nupper = 3.0\nscale = "log"\n'
                      "[scenarios.pivot_takeoff]\nmetrics = { overshoot_deg = 1.0, handover_time = 1.0 }\n")
     out = tmp_path / "out"
     r = run(sweep, "--out", out, "--threads", "2")
     assert r.returncode == 0, r.stderr
     note = "every baseline flight on the held-out seeds [0, 3] fails"
-    assert note in r.stdout and "tuning seeds [12, 13]" in r.stdout
+    assert note in r.stdout and "tuning seeds [14, 28]" in r.stdout
     for f in ("best.toml", "report.md", "heldout.json", "convergence.png"):
         assert (out / f).is_file(), f
     held = json.loads((out / "heldout.json").read_text())["heldout"]
