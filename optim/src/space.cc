@@ -50,7 +50,9 @@ class PathVisitor : public ParamVisitor {
 
 class RealLister : public PathVisitor {
  public:
-  void Real(const FieldSpec& s, double& v) override { out.emplace_back(Path(s.key), v / s.scale); }
+  // In file units, as the parameter file shows it (60, not 59.99999999999999): read back through
+  // the scale it is the stored value exactly.
+  void Real(const FieldSpec& s, double& v) override { out.emplace_back(Path(s.key), FileValue(v, s.scale)); }
   void Integer(const FieldSpec&, int&) override {}
   void Choice(const FieldSpec&, std::string&, std::initializer_list<std::string_view>) override {}
   std::vector<Override> out;

@@ -145,6 +145,31 @@ TEST(Sweep, CurveKeysOfAnotherShapeAreRefused) {
   std::filesystem::remove_all(dir);
 }
 
+// A degree-valued default is the decimal the parameter file shows (30, not
+// 29.999999999999996): bounds that start at it are accepted, and the base point read back
+// through the scale is the stored value exactly (start 0 flies the base bitwise).
+TEST(Sweep, DegreeDefaultsAreTheirDecimalsAsBounds) {
+  const auto dir = std::filesystem::temp_directory_path() / "tiltsitter_degree_bounds_test";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "base.toml") << "[controller.schedule.tilt]\nshape = \"smoothstep\"\n";
+  std::string text = Replace(SmallSweep(), "maxeval = 5\n", "maxeval = 5\nbase = \"base.toml\"\n");
+  text = Replace(text, "path = \"controller.pivot.gain_theta\"\nlower = 0.3\nupper = 3.0\nscale = \"log\"",
+                 "path = \"controller.schedule.tilt.width_deg\"\nlower = 30.0\nupper = 60.0");
+  SweepSpec spec;
+  ASSERT_NO_THROW(spec = LoadSweep(text, (dir / "sweep.toml").string()));
+  const std::vector<double> base = spec.space.Base();
+  ASSERT_EQ(base.size(), spec.space.params().size());
+  bool found = false;
+  for (size_t i = 0; i < base.size(); ++i) {
+    if (spec.space.params()[i].path != "controller.schedule.tilt.width_deg") continue;
+    found = true;
+    EXPECT_EQ(base[i], 30.0);
+    EXPECT_EQ(base[i] * kDegToRad, SimConfig{}.controller.schedule.tilt.width);
+  }
+  EXPECT_TRUE(found);
+  std::filesystem::remove_all(dir);
+}
+
 TEST(Space, UnitMapsLinAndLogScales) {
   ParameterSpace sp({{"a", "x", 1.0, 100.0, Scale::kLog, 10.0}, {"b", "y", -2.0, 6.0, Scale::kLinear, 0.0}});
   const auto x = sp.FromUnit({0.5, 0.25});

@@ -31,17 +31,7 @@ std::string Shortest(double v) {
 // Shortest text of a value stored as (file value) x scale that reads back to the same stored
 // value: 60 deg stored as 60 x kDegToRad is written "60.0", not "59.99999999999999" (the
 // shortest text of the quotient). Falls back to the quotient's shortest text.
-std::string ShortestScaled(double value, double scale) {
-  if (scale == 1.0 || !std::isfinite(value)) return Shortest(value / scale);
-  char buf[64];
-  for (int digits = 1; digits <= 17; ++digits) {
-    auto r = std::to_chars(buf, buf + sizeof buf, value / scale, std::chars_format::general, digits);
-    double back = 0;
-    std::from_chars(buf, r.ptr, back);
-    if (back * scale == value) return Shortest(back);
-  }
-  return Shortest(value / scale);
-}
+std::string ShortestScaled(double value, double scale) { return Shortest(FileValue(value, scale)); }
 
 // Text from the input made safe for a one-line message: control characters escaped.
 std::string Printable(std::string_view text) {
@@ -509,6 +499,18 @@ bool WriteAll(const std::string& path, const std::string& content) {
 }
 
 }  // namespace
+
+double FileValue(double stored, double scale) {
+  if (scale == 1.0 || !std::isfinite(stored)) return stored / scale;
+  char buf[64];
+  for (int digits = 1; digits <= 17; ++digits) {
+    auto r = std::to_chars(buf, buf + sizeof buf, stored / scale, std::chars_format::general, digits);
+    double back = 0;
+    std::from_chars(buf, r.ptr, back);
+    if (back * scale == stored) return back;
+  }
+  return stored / scale;
+}
 
 void WriteFileAtomic(const std::string& path, const std::string& content) {
   std::error_code ec;

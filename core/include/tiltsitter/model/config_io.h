@@ -69,4 +69,9 @@ std::vector<FlatField> FlattenParams(T& root) {
 // Writes `content` to `path` atomically (temporary file + rename).
 void WriteFileAtomic(const std::string& path, const std::string& content);
 
+// The value a parameter file shows for a field stored as (file value) x scale: the shortest
+// decimal that reads back to `stored` exactly (60 for 60 deg stored in rad, not
+// 59.99999999999999); stored / scale when no decimal of up to 17 digits does.
+double FileValue(double stored, double scale);
+
 }  // namespace tiltsitter
