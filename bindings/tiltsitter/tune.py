@@ -5,7 +5,8 @@ this layer writes the history, resumes from it, and reports. Files in --out:
   sweep.toml     copy of the sweep (a resume must use the same one)
   sweep_base.toml copy of the sweep's base parameter file (empty: the embedded
                  defaults; a resume must use the same one)
-  baseline.json  the baseline flights on the tuning seeds (normalisation)
+  baseline.json  the baseline flights on the tuning seeds (normalisation; a resume
+                 flies them again and requires them bit for bit)
   history.csv    every evaluation: parameters, cost, constraints, metrics, wall time
   best.toml      base file + best parameters (loadable by `fly --params`, `export`)
   heldout.json, report.md, convergence.png   baseline vs tuned on the held-out seeds
@@ -249,6 +250,30 @@ def report_text(sweep, result, held, best_x):
     return "\n".join(lines)
 
 
+def _same_number(a, b):
+    return a == b or (isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b))
+
+
+def _check_recorded_baseline(sweep, recorded, flown, path):
+    """Raises ValueError naming the first flight and metric where the baseline flown now differs from
+    the one recorded in `path`."""
+    seeds = list(sweep.tuning_seeds)
+    if len(recorded) != len(flown):
+        raise ValueError(f"--resume: {path} holds {len(recorded)} baseline flights, the sweep flies {len(flown)}: "
+                         "not this sweep's baseline (use another --out)")
+    for k, (a, b) in enumerate(zip(recorded, flown)):
+        if len(a) != len(b) or not all(_same_number(x, y) for x, y in zip(a, b)):
+            i = next((j for j, (x, y) in enumerate(zip(a, b)) if not _same_number(x, y)), min(len(a), len(b)))
+            scenario = sweep.scenarios[k // len(seeds)]["name"] if seeds else "?"
+            metric = METRIC_NAMES[i] if i < len(METRIC_NAMES) else f"#{i}"
+            was = a[i] if i < len(a) else "absent"
+            now = b[i] if i < len(b) else "absent"
+            raise ValueError(f"--resume: the baseline flown now differs from {path} (scenario {scenario}, seed "
+                             f"{seeds[k % len(seeds)]}, {metric}: recorded {was!r}, now {now!r}): the code, the "
+                             "model or the embedded defaults changed since the recorded flights, so the resumed "
+                             "evaluations would not be comparable (use another --out)")
+
+
 def cmd_tune(args):
     sweep_path = Path(args.sweep)
     if not sweep_path.is_file():
@@ -326,7 +351,12 @@ def cmd_tune(args):
         for note in sweep.notes:
             print(f"note: {note}")
         t0 = time.time()
-        flights = tuner.baseline(baseline)
+        # A resume flies the baseline again and requires the recorded one bit for bit: the replayed
+        # evaluations follow their recorded costs whatever the code does, so a rebuilt model or
+        # changed defaults would otherwise mix two models' flights under one normalisation.
+        flights = tuner.baseline(None)
+        if baseline is not None:
+            _check_recorded_baseline(sweep, baseline, flights, out / "baseline.json")
         if baseline is None:
             written.append(out / "baseline.json")
             write_file_atomic(str(out / "baseline.json"), json.dumps({"flights": flights}))
@@ -392,7 +422,7 @@ def add_parser(sub):
     t = sub.add_parser("tune", help="tune controller gains / weight schedules with NLopt over a sweep file")
     t.add_argument("sweep", metavar="SWEEP.toml", help="sweep file (see docs/tuning.md, experiments/sweeps/)")
     t.add_argument("--out", help="output directory (default runs/tune/<sweep name>)")
-    t.add_argument("--resume", action="store_true", help="continue from --out's history.csv (nothing re-flown)")
+    t.add_argument("--resume", action="store_true", help="continue from --out's history.csv (only the baseline is re-flown, as a check)")
     t.add_argument("--threads", default="1", help="flights of one evaluation in parallel (C++ thread pool)")
     t.add_argument("--dask", metavar="ADDR", help="run the flights on Dask: local:N or tcp://HOST:PORT")
     t.set_defaults(func=cmd_tune)

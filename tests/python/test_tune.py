@@ -225,6 +225,30 @@ def test_resume_rejects_a_changed_base_file(tmp_path):
     assert r.returncode == 1 and "sweep_base.toml is missing" in r.stderr, r.stderr
 
 
+def test_resume_rejects_a_baseline_the_code_no_longer_flies(tmp_path):
+    """A resume re-flies the baseline and requires the recorded one: the replayed evaluations follow
+    their recorded costs whatever the code does, so a rebuilt model (here: a recorded baseline whose
+    overshoot is 5 % off, as another model would have written it) would mix two models' flights under
+    one normalisation. It used to resume with status 0."""
+    import json
+    sweep = sweep_file(tmp_path, maxeval=3, alg="LN_SBPLX")
+    out = tmp_path / "out"
+    assert run(sweep, "--out", out).returncode == 0
+    rows = history(out / "history.csv")
+    (out / "history.csv").write_text("".join((out / "history.csv").read_text().splitlines(True)[:2]))
+    ok = run(sweep, "--out", out, "--resume")  # the same code: accepted, and it finishes as before
+    assert ok.returncode == 0, ok.stderr
+    assert without_wall_time(history(out / "history.csv")) == without_wall_time(rows)
+    b = json.loads((out / "baseline.json").read_text())
+    i = tiltsitter._core.METRIC_NAMES.index("overshoot_deg")
+    b["flights"][1][i] *= 1.05
+    (out / "baseline.json").write_text(json.dumps(b))
+    r = run(sweep, "--out", out, "--resume")
+    assert r.returncode == 1
+    assert "the baseline flown now differs from" in r.stderr and "overshoot_deg" in r.stderr, r.stderr
+    assert "seed" in r.stderr and "use another --out" in r.stderr
+
+
 def test_a_failed_run_leaves_no_output_and_resume_of_nothing_says_so(tmp_path):
     sweep = tmp_path / "sweep.toml"
     # Every baseline flight times out before the take-off is over: the sweep cannot start.
