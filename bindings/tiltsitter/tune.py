@@ -18,11 +18,12 @@ import csv
 import io
 import json
 import math
+import re
 import sys
 import time
 from pathlib import Path
 
-from ._core import METRIC_NAMES, Tuner, load_sweep, write_file_atomic
+from ._core import METRIC_NAMES, ConfigError, Tuner, load_sweep, write_file_atomic
 
 HISTORY = "history.csv"
 FIXED = ("start", "eval")
@@ -84,7 +85,7 @@ def read_history(sweep, path):
             raise ValueError(f"{path}:{line}: {len(row)} columns, expected {len(cols)}")
         try:
             vals = iter(row)
-            r = {"start": int(next(vals)), "eval": int(next(vals))}
+            r = {"start": int(next(vals)), "eval": int(next(vals)), "line": line}
             r["x"] = [float(next(vals)) for _ in range(n_par)]
             r["cost"] = float(next(vals))
             r["feasible"] = bool(int(next(vals)))
@@ -373,7 +374,14 @@ def cmd_tune(args):
             write_file_atomic(str(hist_path), history_text(sweep, records))
             progress.update(r)
 
-        result = tuner.run(history, on_eval)
+        try:
+            result = tuner.run(history, on_eval)
+        except ConfigError as e:  # a replayed point that differs: name the line of history.csv
+            m = re.match(r"history: start (\d+), evaluation (\d+) ", str(e))
+            line = next((r["line"] for r in history if m and (r["start"], r["eval"]) == (int(m[1]), int(m[2]))), None)
+            if line is None:
+                raise
+            raise ConfigError(f"{hist_path}:{line}: " + str(e)[len("history: "):]) from None
         progress.done()
         best_x = result["best_x"]
         # The tuning result first: a held-out comparison that fails loses nothing of it.

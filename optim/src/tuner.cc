@@ -351,9 +351,17 @@ const Evaluation& EvaluateAt(RunData& d, const double* u) {
   auto it = d.recorded->find({rec.start, rec.eval});
   if (it != d.recorded->end()) {
     if (it->second->x != x) {
+      const auto& params = d.tuner->spec().space.params();
+      std::string diff;
+      for (size_t i = 0; i < x.size() && i < it->second->x.size() && i < params.size(); ++i)
+        if (it->second->x[i] != x[i]) {
+          diff = ": " + params[i].name + " (" + params[i].path + ") recorded " + ShortestDecimal(it->second->x[i]) +
+                 ", now " + ShortestDecimal(x[i]);
+          break;
+        }
       std::string msg = "history: start " + std::to_string(rec.start) + ", evaluation " + std::to_string(rec.eval) +
-                        " was recorded at a different point (the sweep or the code changed); "
-                        "run without --resume in a new directory";
+                        " was recorded at a different point" + diff +
+                        " (the sweep or the code changed); run without --resume in a new directory";
       throw ConfigError(msg);
     }
     rec = *it->second;

@@ -1,5 +1,6 @@
 """`tiltsitter tune`: history, best.toml, resume after SIGKILL, Dask, thread counts, bad input."""
 import csv
+import io
 import json
 import os
 import signal
@@ -247,6 +248,29 @@ def test_resume_rejects_a_baseline_the_code_no_longer_flies(tmp_path):
     assert r.returncode == 1
     assert "the baseline flown now differs from" in r.stderr and "overshoot_deg" in r.stderr, r.stderr
     assert "seed" in r.stderr and "use another --out" in r.stderr
+
+
+def test_resume_names_the_history_line_whose_point_differs(tmp_path):
+    """A recorded point that the replay does not reach again (an edited history.csv here) is
+    refused naming the file, its line, the parameter and both values."""
+    sweep = sweep_file(tmp_path, maxeval=3, alg="LN_SBPLX")
+    out = tmp_path / "out"
+    assert run(sweep, "--out", out).returncode == 0
+    lines = (out / "history.csv").read_text().splitlines(True)
+    header = next(csv.reader([lines[0]]))
+    cells = next(csv.reader([lines[3]]))  # start 0, evaluation 2
+    col = header.index("theta")
+    was = float(cells[col])
+    cells[col] = repr(was * (1 + 1e-12))
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerow(cells)
+    lines[3] = buf.getvalue()
+    (out / "history.csv").write_text("".join(lines[:4]))
+    r = run(sweep, "--out", out, "--resume")
+    assert r.returncode == 1
+    assert f"{out / 'history.csv'}:4: start 0, evaluation 2 was recorded at a different point: theta " \
+           "(controller.pivot.gain_theta) recorded " in r.stderr, r.stderr
+    assert f"recorded {float(cells[col])!r}, now {was!r}" in r.stderr, r.stderr
 
 
 def test_a_failed_run_leaves_no_output_and_resume_of_nothing_says_so(tmp_path):
