@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <map>
 #include <set>
+#include <sstream>
 
 #include "tiltsitter/model/config_io.h"
 
@@ -191,6 +192,36 @@ void ReadBase(Reader& r, const toml::table& section, const std::string& prefix, 
   }
 }
 
+namespace {
+
+// True when every line of a validation error is a rule ("[section] key, key: rule") whose keys
+// include a tuned field other than `path`.
+bool RuleAcrossTunedFields(const std::string& what, const std::string& path, const std::set<std::string>& tuned) {
+  std::istringstream lines(what);
+  std::string line;
+  bool any = false;
+  while (std::getline(lines, line)) {
+    const size_t open = line.find(": [");
+    const size_t close = open == std::string::npos ? open : line.find("] ", open);
+    if (close == std::string::npos) return false;
+    const std::string section = line.substr(open + 3, close - open - 3);
+    const size_t colon = line.find(": ", close);
+    if (colon == std::string::npos) return false;
+    std::istringstream keys(line.substr(close + 2, colon - close - 2));
+    bool other = false;
+    for (std::string k; std::getline(keys, k, ',');) {
+      k.erase(0, k.find_first_not_of(' '));
+      const std::string full = k.find('.') == std::string::npos ? section + "." + k : k;
+      other = other || (full != path && tuned.count(full));
+    }
+    if (!other) return false;
+    any = true;
+  }
+  return any;
+}
+
+}  // namespace
+
 ParameterSpace ReadParams(Reader& r, const toml::table& doc, const SimConfig& base) {
   std::map<std::string, double> fields;
   {
@@ -204,6 +235,12 @@ ParameterSpace ReadParams(Reader& r, const toml::table& doc, const SimConfig& ba
     return ParameterSpace(params);
   }
   std::set<std::string> paths;
+  // Every tuned path, for the bound check below: a rule across two tuned fields is judged per
+  // evaluation (a point that breaks it fails at t = 0), not against the other's base value.
+  std::set<std::string> tuned;
+  for (auto&& [k, v] : *pt)
+    if (const toml::table* t = v.as_table())
+      if (auto path = (*t)["path"].value<std::string>()) tuned.insert(*path);
   for (auto&& [k, v] : *pt) {
     const std::string P = "params." + std::string(k.str()) + ".";
     const toml::table* t = v.as_table();
@@ -271,6 +308,7 @@ ParameterSpace ReadParams(Reader& r, const toml::table& doc, const SimConfig& ba
         ApplyOverrides(base, {{p.path, b}}, r.origin());
       } catch (const ConfigError& e) {
         std::string what = e.what();
+        if (RuleAcrossTunedFields(what, p.path, tuned)) continue;
         const size_t c = what.find(": ");
         r.Error(t, P + (b == p.lower ? "lower" : "upper"),
                 " = " + Num(b) + ": invalid value of " + p.path + " (" +

@@ -170,6 +170,21 @@ TEST(Sweep, DegreeDefaultsAreTheirDecimalsAsBounds) {
   std::filesystem::remove_all(dir);
 }
 
+// Bounds are valid values of their own field; a rule across two tuned fields (fwd_start_deg
+// < hover_end_deg) is judged per evaluation, not against the other field's base value (the
+// overlapping boxes below were refused). Against a field that is not tuned it still holds.
+TEST(Sweep, BoundsAreNotJudgedAgainstAnotherTunedFieldsBase) {
+  std::string both = Replace(SmallSweep(), "path = \"controller.pivot.gain_theta\"\nlower = 0.3\nupper = 3.0\nscale = \"log\"",
+                             "path = \"controller.schedule.hover_end_deg\"\nlower = -80.0\nupper = -30.0\n"
+                             "[params.fwd]\npath = \"controller.schedule.fwd_start_deg\"\nlower = -89.0\nupper = -40.0");
+  EXPECT_NO_THROW(LoadSweep(both, "both.toml"));
+  // fwd_start alone: its upper bound -40 is above the (fixed) hover_end -45.
+  ExpectSweepError(Replace(SmallSweep(), "path = \"controller.pivot.gain_theta\"\nlower = 0.3\nupper = 3.0\nscale = \"log\"",
+                           "path = \"controller.schedule.fwd_start_deg\"\nlower = -89.0\nupper = -40.0"),
+                   {"params.theta.upper = -40: invalid value of controller.schedule.fwd_start_deg",
+                    "fwd_start_deg < hover_end_deg"});
+}
+
 TEST(Space, UnitMapsLinAndLogScales) {
   ParameterSpace sp({{"a", "x", 1.0, 100.0, Scale::kLog, 10.0}, {"b", "y", -2.0, 6.0, Scale::kLinear, 0.0}});
   const auto x = sp.FromUnit({0.5, 0.25});
