@@ -169,6 +169,7 @@ void Reader::ThrowIfErrors() const {
 }
 
 toml::table ParseDocument(const std::string& text, const std::string& origin) {
+  CheckTomlDocument(text, origin);  // toml++ 3.3's defects (see config_io.cc)
   try {
     return toml::parse(text, origin);
   } catch (const toml::parse_error& e) {

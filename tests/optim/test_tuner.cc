@@ -185,6 +185,24 @@ TEST(Sweep, BoundsAreNotJudgedAgainstAnotherTunedFieldsBase) {
                     "fwd_start_deg < hover_end_deg"});
 }
 
+// Sweep files pass the parameter files' guards against toml++ 3.3's defects (an assertion on
+// an array element that does not start like a value, undefined behaviour on non-ASCII where
+// whitespace may stand), adapted to a document with arrays and free strings; the error names
+// file:line:column.
+TEST(Sweep, TomlParserDefectsAreRefusedBeforeParsing) {
+  const std::string ok = SmallSweep();
+  ExpectSweepError(Replace(ok, "tuning_seeds = [", "tuning_seeds = [}, "),
+                   {"bad.toml:", "TOML syntax error: expected a value in the array"});
+  ExpectSweepError(Replace(ok, "tuning_seeds = [", "tuning_seeds = [,"), {"expected a value in the array"});
+  ExpectSweepError(Replace(ok, "[sweep]\n", "[sweep]\nx = 1 \xC3\xA9\n"),
+                   {"bad.toml:2:7: TOML syntax error: non-ASCII character outside a comment or a string"});
+  ExpectSweepError(Replace(ok, "[sweep]\n", "[[[1]]]\n[sweep]\n"), {"bad.toml:1:3", "expected a key in the table header"});
+  ExpectSweepError(Replace(ok, "[sweep]\n", "[sweep]\nx = 1979-05-27\n"), {"'-' after a digit makes a date"});
+  // Comments and strings may hold any text; arrays over several lines with comments load.
+  EXPECT_NO_THROW(LoadSweep(Replace(ok, "[sweep]\n", "# r\xC3\xA9glage \xE2\x80\x94 notes\n[sweep]\n"), "ok.toml"));
+  EXPECT_NO_THROW(LoadSweep(Replace(ok, "tuning_seeds = [", "tuning_seeds = [ # seeds\n  "), "ok.toml"));
+}
+
 TEST(Space, UnitMapsLinAndLogScales) {
   ParameterSpace sp({{"a", "x", 1.0, 100.0, Scale::kLog, 10.0}, {"b", "y", -2.0, 6.0, Scale::kLinear, 0.0}});
   const auto x = sp.FromUnit({0.5, 0.25});

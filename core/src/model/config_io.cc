@@ -321,7 +321,13 @@ bool IsBareKeyChar(char c) {
 // "[" or a line break; no key of ours holds a digit before a '-'. A small
 // lexer tells comments from strings ("#", "[", ':' or '-' inside a string are
 // none of those).
-void CheckBeforeParsing(const std::string& text, const std::string& origin) {
+//
+// Other documents (sweeps, calibration targets: `arrays` true) take arrays and
+// strings of any text: there "[" opens an array whose first element (and each
+// after a comma) must start like a value, and non-ASCII stands only inside
+// single-line or literal strings (a multi-line basic string can trim
+// whitespace after a line-ending backslash, where the defect above bites).
+void CheckBeforeParsing(const std::string& text, const std::string& origin, bool arrays) {
   auto fail = [&](size_t pos, const std::string& what) {
     const size_t line_begin = pos == 0 ? 0 : text.rfind('\n', pos - 1);
     const size_t col = pos - (line_begin == std::string::npos || pos == 0 ? 0 : line_begin + 1) + 1;
@@ -364,6 +370,7 @@ void CheckBeforeParsing(const std::string& text, const std::string& origin) {
     return j - i;
   };
   bool escaped = false;  // the previous character was a backslash inside a basic string
+  std::vector<char> nest;  // open arrays '[' and inline tables '{' (documents with arrays)
   for (size_t i = start; i < n; ++i) {
     const char c = text[i];
     const auto u = static_cast<unsigned char>(c);
@@ -376,11 +383,40 @@ void CheckBeforeParsing(const std::string& text, const std::string& origin) {
       if (c == '\n') state = kCode;
       continue;
     }
-    if (u >= 0x80) fail(i, "non-ASCII character outside a comment");
+    if (u >= 0x80 && !(arrays && (state == kBasic || state == kLiteral || state == kMultiLiteral)))
+      fail(i, arrays ? "non-ASCII character outside a comment or a string" : "non-ASCII character outside a comment");
     switch (state) {
       case kCode:
-        if (c == '[' && !AtHeaderStart(i)) {
+        if (c == '[' && !AtHeaderStart(i) && !arrays) {
           fail(i, "'[' opens an array here, and no field takes an array");
+        } else if (arrays && (c == '{' || c == '}' || c == ']')) {
+          if (c == '{') nest.push_back('{');
+          else if (!nest.empty()) nest.pop_back();
+        } else if (arrays && c == ',' && !nest.empty() && nest.back() == '{') {
+          // Inside an inline table a key follows.
+          size_t j = i + 1;
+          while (j < n && (text[j] == ' ' || text[j] == '\t')) ++j;
+          const char v = j < n ? text[j] : '\0';
+          if (!(IsBareKeyChar(v) || v == '"' || v == '\'')) fail(j < n ? j : i, "expected a key in the inline table");
+        } else if (arrays && (c == ',' || (c == '[' && !AtHeaderStart(i)))) {
+          if (c == '[') nest.push_back('[');
+          // The next element must start like a value (or the array close): "[}" and "[,"
+          // trip an assertion of the parser. Blanks, line breaks and comments may come between.
+          size_t j = i + 1;
+          while (j < n) {
+            if (text[j] == ' ' || text[j] == '\t' || text[j] == '\n' || text[j] == '\r') {
+              ++j;
+            } else if (text[j] == '#') {
+              while (j < n && text[j] != '\n') ++j;
+            } else {
+              break;
+            }
+          }
+          const char v = j < n ? text[j] : '\0';
+          const bool starts_value = (v >= '0' && v <= '9') || v == '+' || v == '-' || v == '"' || v == '\'' ||
+                                    v == '[' || v == '{' || v == ']' || v == 't' || v == 'f' || v == 'i' ||
+                                    v == 'n';
+          if (!starts_value) fail(j < n ? j : i, "expected a value in the array");
         } else if (c == ':') {
           fail(i, "':' of a time here, and no field takes a date or time");
         } else if (c == '-' && i > start && text[i - 1] >= '0' && text[i - 1] <= '9') {
@@ -435,8 +471,10 @@ void CheckBeforeParsing(const std::string& text, const std::string& origin) {
 
 }  // namespace
 
+void CheckTomlDocument(const std::string& text, const std::string& origin) { CheckBeforeParsing(text, origin, true); }
+
 void LoadTomlString(const std::string& text, const std::string& origin, VisitFn root) {
-  CheckBeforeParsing(text, origin);
+  CheckBeforeParsing(text, origin, false);
   toml::table table;
   try {
     table = toml::parse(text, origin);

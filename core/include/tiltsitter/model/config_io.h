@@ -24,6 +24,10 @@ struct VisitFn {
 // Throws ConfigError listing every problem (unknown key, wrong type, NaN,
 // out of range, violated rule); `root` is left unchanged on error.
 void LoadTomlString(const std::string& text, const std::string& origin, VisitFn root);
+// The pre-parse guards of LoadTomlString for other TOML documents (sweeps, calibration
+// targets: arrays and strings of any text allowed); throws ConfigError naming
+// origin:line:column and the defect.
+void CheckTomlDocument(const std::string& text, const std::string& origin);
 
 template <Visitable T>
 void LoadToml(const std::string& text, const std::string& origin, T& root) {
