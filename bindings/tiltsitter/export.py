@@ -31,10 +31,12 @@ def _check_output(path):
     if out.is_dir():
         raise ValueError(f"-o = {str(path)!r}: is a directory")
     parent = out.resolve().parent
+    via = f" (where the symbolic link points: {str(out.resolve())!r})" if out.is_symlink() else ""
+    shown = str(parent) if via else str(out.parent)
     if parent.exists() and not parent.is_dir():
-        raise ValueError(f"-o = {str(path)!r}: {str(out.parent)!r} is a file, not a directory")
+        raise ValueError(f"-o = {str(path)!r}: {shown!r} is a file, not a directory{via}")
     if not parent.is_dir():
-        raise ValueError(f"-o = {str(path)!r}: directory {str(out.parent)!r} does not exist")
+        raise ValueError(f"-o = {str(path)!r}: directory {shown!r} does not exist{via}")
     return out
 
 

@@ -323,7 +323,11 @@ def cmd_tune(args):
                     raise TypeError("'flights' is not a list")
             except (ValueError, KeyError, TypeError) as e:
                 raise ValueError(f"--resume: {bpath}: not a baseline written by tune ({type(e).__name__}: {e}); "
-                                 "delete it to fly the baseline again")
+                                 "the recorded evaluations cannot be checked against it (use another --out)")
+        elif history:
+            raise ValueError(f"--resume: {out / 'baseline.json'} is missing, so the {len(history)} evaluation(s) "
+                             f"recorded in {hist_path} cannot be checked against the baseline the code flies now "
+                             "(use another --out)")
     elif hist_path.exists():
         raise ValueError(f"--out = {str(out)!r}: {HISTORY} exists; pass --resume to continue it or choose another --out")
 
@@ -377,10 +381,14 @@ def cmd_tune(args):
         try:
             result = tuner.run(history, on_eval)
         except ConfigError as e:  # a replayed point that differs: name the line of history.csv
-            m = re.match(r"history: start (\d+), evaluation (\d+) ", str(e))
-            line = next((r["line"] for r in history if m and (r["start"], r["eval"]) == (int(m[1]), int(m[2]))), None)
-            if line is None:
+            m = re.match(r"history: start (\d+)(?:, evaluation (\d+))?", str(e))
+            if not m:
                 raise
+            rows = [r for r in history if r["start"] == int(m[1]) and (m[2] is None or r["eval"] == int(m[2]))]
+            if not rows:
+                raise
+            # The last row of that start / evaluation: a duplicate is the later copy.
+            line = rows[-1]["line"] if m[2] is not None else rows[0]["line"]
             raise ConfigError(f"{hist_path}:{line}: " + str(e)[len("history: "):]) from None
         progress.done()
         best_x = result["best_x"]

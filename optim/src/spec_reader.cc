@@ -195,25 +195,38 @@ void ReadBase(Reader& r, const toml::table& section, const std::string& prefix, 
 
 namespace {
 
-// True when every line of a validation error is a rule ("[section] key, key: rule") whose keys
-// include a tuned field other than `path`.
-bool RuleAcrossTunedFields(const std::string& what, const std::string& path, const std::set<std::string>& tuned) {
+// True when every line of a validation error is a rule ("origin: [section] key, key: rule" or,
+// outside a section, "origin: path, path: rule") whose keys include a tuned field other than
+// `path`. A range error ("origin: path = value: rule") is not. A key written as a pattern
+// ("pitch0_deg.. pitch{knots-1}_deg") stands for every key that begins like it.
+bool RuleAcrossTunedFields(const std::string& what, const std::string& origin, const std::string& path,
+                           const std::set<std::string>& tuned) {
   std::istringstream lines(what);
   std::string line;
   bool any = false;
   while (std::getline(lines, line)) {
-    const size_t open = line.find(": [");
-    const size_t close = open == std::string::npos ? open : line.find("] ", open);
-    if (close == std::string::npos) return false;
-    const std::string section = line.substr(open + 3, close - open - 3);
-    const size_t colon = line.find(": ", close);
+    if (line.compare(0, origin.size() + 2, origin + ": ") != 0) return false;
+    std::string rest = line.substr(origin.size() + 2), section;
+    if (!rest.empty() && rest[0] == '[') {
+      const size_t close = rest.find("] ");
+      if (close == std::string::npos) return false;
+      section = rest.substr(1, close - 1);
+      rest = rest.substr(close + 2);
+    }
+    const size_t colon = rest.find(": ");
     if (colon == std::string::npos) return false;
-    std::istringstream keys(line.substr(close + 2, colon - close - 2));
+    const std::string keys = rest.substr(0, colon);
+    if (keys.find(" = ") != std::string::npos) return false;  // a value out of its range
     bool other = false;
-    for (std::string k; std::getline(keys, k, ',');) {
+    std::istringstream list(keys);
+    for (std::string k; std::getline(list, k, ',');) {
       k.erase(0, k.find_first_not_of(' '));
-      const std::string full = k.find('.') == std::string::npos ? section + "." + k : k;
-      other = other || (full != path && tuned.count(full));
+      const bool pattern = k.find("..") != std::string::npos || k.find('{') != std::string::npos;
+      const std::string stem = pattern ? k.substr(0, k.find_first_of("0123456789{.")) : k;
+      const std::string full =
+          stem.find('.') == std::string::npos && !section.empty() ? section + "." + stem : stem;
+      for (const auto& t : tuned)
+        other = other || (t != path && (pattern ? t.rfind(full, 0) == 0 : t == full));
     }
     if (!other) return false;
     any = true;
@@ -309,7 +322,7 @@ ParameterSpace ReadParams(Reader& r, const toml::table& doc, const SimConfig& ba
         ApplyOverrides(base, {{p.path, b}}, r.origin());
       } catch (const ConfigError& e) {
         std::string what = e.what();
-        if (RuleAcrossTunedFields(what, p.path, tuned)) continue;
+        if (RuleAcrossTunedFields(what, r.origin(), p.path, tuned)) continue;
         const size_t c = what.find(": ");
         r.Error(t, P + (b == p.lower ? "lower" : "upper"),
                 " = " + Num(b) + ": invalid value of " + p.path + " (" +

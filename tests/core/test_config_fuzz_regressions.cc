@@ -123,6 +123,10 @@ TEST(ConfigFuzzRegressions, TimesAndControlCharactersAreRefusedBeforeParsing) {
   ExpectError("[mass]\nmass = 0.5\x1c\n", "f.toml:2:11: TOML syntax error: control character 0x1C");
   ExpectError("[mass]\nmass = 1978-02-27 3\n", "f.toml:2:12: TOML syntax error: '-' after a digit makes a date");
   ExpectError("[mass]\nmass = 1979-05-27\n", "f.toml:2:12: TOML syntax error: '-' after a digit");
+  // A quote glued to a digit opens no string (fuzz_toml: the date after it reached the
+  // parser's date-time assertion).
+  ExpectError("[mass]\nmass = 1'78-02-27 3\n", "f.toml:2:12: TOML syntax error: '-' after a digit makes a date");
+  ExpectError("[mass]\nmass = 1\"78-02-27 3\n", "f.toml:2:12: TOML syntax error: '-' after a digit makes a date");
   // Exponents and signs keep their '-'; dates in comments and strings are no dates.
   EXPECT_EQ(Load("[mass]\nmass = 5e-1 # 2024-01-01\n[wind]\npreset = 'custom'\nmean_speed = 1.5E-0\n"), "");
   ExpectError("[wind]\npreset = \"2024-01-01\"\n", "wind.preset = \"2024-01-01\": must be one of");

@@ -119,8 +119,8 @@ TEST(Params, ErrorsNameFileKeyValueRule) {
 }
 
 // ac_from_le is the paper's figure of where the planform puts the aerodynamic centre, which
-// the strips take from the chords: a value the planform does not give is refused (it used to be
-// accepted and ignored), and a planform change moves the centre it checks against.
+// the strips take from the chords: another value the planform does not give is refused (it used
+// to be accepted and ignored); the paper's own figure stands through planform edits.
 TEST(Params, AerodynamicCentreIsCheckedAgainstThePlanform) {
   const WingParams w;
   // Independent: a quarter of the mean aerodynamic chord of the centre section + taper,
@@ -139,9 +139,13 @@ TEST(Params, AerodynamicCentreIsCheckedAgainstThePlanform) {
   EXPECT_NE(e.find("is 0.05 m"), std::string::npos) << e;
   EXPECT_NE(e.find("0.03588"), std::string::npos) << e;
   EXPECT_NE(e.find("move it with the chords"), std::string::npos) << e;
-  e = LoadError("[wing]\ntip_chord = 0.08\n");  // the planform's centre moves to 0.03248 m
-  EXPECT_NE(e.find("wing.ac_from_le"), std::string::npos) << e;
+  // A planform edit alone keeps the paper's figure and loads (the planform's centre moves to
+  // 0.03248 m); a value set with it must then be the new planform's.
+  EXPECT_EQ(LoadError("[wing]\ntip_chord = 0.08\n"), "");
   EXPECT_EQ(LoadError("[wing]\ntip_chord = 0.08\nac_from_le = 0.0325\n"), "");
+  e = LoadError("[wing]\ntip_chord = 0.08\nac_from_le = 0.0359\n");
+  EXPECT_NE(e.find("0.03247863"), std::string::npos) << e;
+  EXPECT_NE(e.find("wing.tip_chord"), std::string::npos) << e;  // the rule names the chords
 }
 
 TEST(Params, WindEstimatorNoisesAreBoundedAndTheOldGainIsGone) {

@@ -178,6 +178,21 @@ TEST(Sweep, BoundsAreNotJudgedAgainstAnotherTunedFieldsBase) {
                              "path = \"controller.schedule.hover_end_deg\"\nlower = -80.0\nupper = -30.0\n"
                              "[params.fwd]\npath = \"controller.schedule.fwd_start_deg\"\nlower = -89.0\nupper = -40.0");
   EXPECT_NO_THROW(LoadSweep(both, "both.toml"));
+  // A rule outside a section (rate_cutoff < rate / 2, both tuned) and one written as a key
+  // pattern (the pchip knot pitches, strictly increasing) are judged per evaluation too.
+  std::string nyquist = Replace(SmallSweep(), "path = \"controller.pivot.gain_theta\"\nlower = 0.3\nupper = 3.0\nscale = \"log\"",
+                                "path = \"controller.pivot.rate_cutoff\"\nlower = 1.0\nupper = 300.0\n"
+                                "[params.rate]\npath = \"controller.indi.rate\"\nlower = 200.0\nupper = 1000.0");
+  EXPECT_NO_THROW(LoadSweep(nyquist, "nyquist.toml"));
+  const auto dir = std::filesystem::temp_directory_path() / "tiltsitter_knot_bounds_test";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "base.toml") << "[controller.schedule.tilt]\nshape = \"pchip\"\n";
+  std::string knots = Replace(SmallSweep(), "maxeval = 5\n", "maxeval = 5\nbase = \"base.toml\"\n");
+  knots = Replace(knots, "path = \"controller.pivot.gain_theta\"\nlower = 0.3\nupper = 3.0\nscale = \"log\"",
+                  "path = \"controller.schedule.tilt.pitch1_deg\"\nlower = -70.0\nupper = -48.0\n"
+                  "[params.k2]\npath = \"controller.schedule.tilt.pitch2_deg\"\nlower = -55.0\nupper = -46.0");
+  EXPECT_NO_THROW(LoadSweep(knots, (dir / "sweep.toml").string()));
+  std::filesystem::remove_all(dir);
   // fwd_start alone: its upper bound -40 is above the (fixed) hover_end -45.
   ExpectSweepError(Replace(SmallSweep(), "path = \"controller.pivot.gain_theta\"\nlower = 0.3\nupper = 3.0\nscale = \"log\"",
                            "path = \"controller.schedule.fwd_start_deg\"\nlower = -89.0\nupper = -40.0"),

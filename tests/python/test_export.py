@@ -305,15 +305,21 @@ def test_export_onto_a_symbolic_link_writes_the_file_it_names(tmp_path):
     real = tmp_path / "airframes" / "tre.xml"
     real.parent.mkdir()
     real.write_text("old\n")
+    real.chmod(0o600)
     link = tmp_path / "current.xml"
     link.symlink_to(Path("airframes") / "tre.xml")
     r = run("export", "-o", str(link))
     assert r.returncode == 0, r.stderr
     assert link.is_symlink()
     assert real.read_text().startswith("<?xml")
+    assert real.stat().st_mode & 0o777 == 0o600  # the replaced file keeps its permissions
     dangling = tmp_path / "new.h"
     dangling.symlink_to(tmp_path / "airframes" / "tre.h")  # names a file that does not exist yet
     r = run("export", "--format", "c-header", "-o", str(dangling))
     assert r.returncode == 0, r.stderr
     assert dangling.is_symlink() and (tmp_path / "airframes" / "tre.h").read_text().startswith("/*")
     assert sorted(p.name for p in real.parent.iterdir()) == ["tre.h", "tre.xml"]  # no temporary left
+    nowhere = tmp_path / "nowhere.xml"
+    nowhere.symlink_to(tmp_path / "missing_dir" / "x.xml")
+    r = run("export", "-o", str(nowhere))
+    assert r.returncode != 0 and "symbolic link points" in r.stderr and "missing_dir" in r.stderr, r.stderr

@@ -248,6 +248,10 @@ def test_resume_rejects_a_baseline_the_code_no_longer_flies(tmp_path):
     assert r.returncode == 1
     assert "the baseline flown now differs from" in r.stderr and "overshoot_deg" in r.stderr, r.stderr
     assert "seed" in r.stderr and "use another --out" in r.stderr
+    # Without the recorded baseline there is nothing to check the history against: refused too.
+    (out / "baseline.json").unlink()
+    r = run(sweep, "--out", out, "--resume")
+    assert r.returncode == 1 and "baseline.json is missing" in r.stderr, r.stderr
 
 
 def test_resume_names_the_history_line_whose_point_differs(tmp_path):
@@ -271,6 +275,17 @@ def test_resume_names_the_history_line_whose_point_differs(tmp_path):
     assert f"{out / 'history.csv'}:4: start 0, evaluation 2 was recorded at a different point: theta " \
            "(controller.pivot.gain_theta) recorded " in r.stderr, r.stderr
     assert f"recorded {float(cells[col])!r}, now {was!r}" in r.stderr, r.stderr
+    # A duplicated row is named at the copy, a start the sweep does not have at its row.
+    (out / "history.csv").write_text("".join(lines[:3] + [lines[2]]))
+    r = run(sweep, "--out", out, "--resume")
+    assert r.returncode == 1 and f"{out / 'history.csv'}:4: start 0, evaluation 1 is recorded twice" in r.stderr, r.stderr
+    cells = next(csv.reader([lines[2]]))
+    cells[0] = "5"
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerow(cells)
+    (out / "history.csv").write_text("".join(lines[:2]) + buf.getvalue())
+    r = run(sweep, "--out", out, "--resume")
+    assert r.returncode == 1 and f"{out / 'history.csv'}:3: start 5 is not a start of this sweep" in r.stderr, r.stderr
 
 
 def test_a_failed_run_leaves_no_output_and_resume_of_nothing_says_so(tmp_path):

@@ -62,10 +62,12 @@ void WingParams::Visit(ParamVisitor& v) {
   v.Rule(ac_from_le < root_chord, "wing.ac_from_le", "aerodynamic centre must lie on the chord");
   {
     // The strips' quarter-chords put the centre a quarter of the mean aerodynamic chord behind
-    // the (straight) leading edge; a value that is not the planform's would be ignored.
+    // the (straight) leading edge. A value set other than the paper's must be the planform's
+    // (it would be ignored); the paper's figure stands while the chords change (a planform
+    // edit or a sweep over a chord needs no edit of it).
     const double ac = PlanformAerodynamicCentre();
-    if (std::isfinite(ac) && std::abs(ac_from_le - ac) > 5e-4)
-      v.Rule(false, "wing.ac_from_le",
+    if (std::isfinite(ac) && ac_from_le != kPaperAerodynamicCentre && std::abs(ac_from_le - ac) > 5e-4)
+      v.Rule(false, "wing.ac_from_le, wing.span, wing.center_width, wing.root_chord, wing.tip_chord",
              "is " + ShortestDecimal(ac_from_le) + " m; must be the planform's aerodynamic centre, " +
                  ShortestDecimal(ac) + " m behind the leading edge (a quarter of the mean aerodynamic chord of span, "
                  "center_width, root_chord and tip_chord), within 0.5 mm: the force model takes the centre "

@@ -423,6 +423,9 @@ void CheckBeforeParsing(const std::string& text, const std::string& origin, bool
           fail(i, "'-' after a digit makes a date here, and no field takes a date or time");
         } else if (c == '#') {
           state = kComment;
+        } else if ((c == '"' || c == '\'') && i > start && IsBareKeyChar(text[i - 1])) {
+          // A quote right after a bare character ("1'78-02-27 3") opens no string: the parser
+          // reads on past it as a value, so the rules of code text go on applying.
         } else if (c == '"' || c == '\'') {
           const bool multi = run(i, c) >= 3;
           if (multi) i += 2;
@@ -570,16 +573,20 @@ void WriteFileAtomic(const std::string& path, const std::string& content) {
     if (!WriteAll(target.string(), content)) throw ConfigError(path + ": cannot write (" + std::strerror(errno) + ")");
     return;
   }
+  const std::string via = target.string() == path ? "" : " (via the link to " + target.string() + ")";
   const std::string tmp = target.string() + ".tmp." + std::to_string(::getpid());
   if (!WriteAll(tmp, content)) {
     const std::string why = std::strerror(errno);
     std::remove(tmp.c_str());
-    throw ConfigError(path + ": cannot write file (" + why + ")");
+    throw ConfigError(path + via + ": cannot write file (" + why + ")");
   }
+  // A file that is replaced keeps its permissions (the temporary file has the umask's).
+  if (std::filesystem::is_regular_file(st))
+    std::filesystem::permissions(tmp, st.permissions(), std::filesystem::perm_options::replace, ec);
   if (std::rename(tmp.c_str(), target.c_str()) != 0) {
     const std::string why = std::strerror(errno);
     std::remove(tmp.c_str());
-    throw ConfigError(path + ": cannot rename the temporary file into place (" + why + ")");
+    throw ConfigError(path + via + ": cannot rename the temporary file into place (" + why + ")");
   }
 }
 

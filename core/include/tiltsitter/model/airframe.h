@@ -24,12 +24,14 @@ struct MassParams {
   void Visit(ParamVisitor& v);
 };
 
+inline constexpr double kPaperAerodynamicCentre = 0.0357;  // m behind the leading edge (paper)
+
 struct WingParams {
   double span = 0.50;           // m, tip to tip
   double center_width = 0.06;   // m, constant-chord centre section
   double root_chord = 0.16;     // m
   double tip_chord = 0.12;      // m, straight leading edge
-  double ac_from_le = 0.0357;   // m, aerodynamic centre behind the leading edge (checked, see below)
+  double ac_from_le = kPaperAerodynamicCentre;  // m, aerodynamic centre behind the leading edge (checked, see below)
   double thickness_ratio = 0.12;  // -, NACA0012
   int strips_per_half = 8;      // -, strip-theory resolution per half wing
   double elevon_chord_ratio = 0.25;  // -, flap chord / local chord
@@ -42,7 +44,8 @@ struct WingParams {
   double area() const;          // m^2, planform area
   double aspect_ratio() const;  // -
   // Quarter of the mean aerodynamic chord behind the straight leading edge (m): where the
-  // strips' quarter-chords put the aerodynamic centre; ac_from_le must be within 0.5 mm of it.
+  // strips' quarter-chords put the aerodynamic centre; ac_from_le, when set to other than the
+  // paper's 0.0357, must be within 0.5 mm of it.
   double PlanformAerodynamicCentre() const;
   double ChordAt(double y_abs) const;  // m, local chord at |y|
 };
