@@ -25,6 +25,10 @@ from pathlib import Path
 
 from ._core import METRIC_NAMES, ConfigError, Tuner, load_sweep, write_file_atomic
 
+# Version of the objective's cost (failure cost, means, constraints; optim/src/objective.cc),
+# recorded in baseline.json: a resume refuses evaluations costed by another one. 2: failures
+# cost P (2 - progress / 2), means over successful flights, the baseline a candidate for best.
+COST_MODEL = 2
 HISTORY = "history.csv"
 FIXED = ("start", "eval")
 
@@ -318,12 +322,19 @@ def cmd_tune(args):
         if (out / "baseline.json").is_file():
             bpath = out / "baseline.json"
             try:
-                baseline = json.loads(bpath.read_text(encoding="utf-8"))["flights"]
+                doc = json.loads(bpath.read_text(encoding="utf-8"))
+                baseline = doc["flights"]
                 if not isinstance(baseline, list):
                     raise TypeError("'flights' is not a list")
             except (ValueError, KeyError, TypeError) as e:
                 raise ValueError(f"--resume: {bpath}: not a baseline written by tune ({type(e).__name__}: {e}); "
                                  "the recorded evaluations cannot be checked against it (use another --out)")
+            # The recorded costs were computed by the cost model of their time: flights alone do
+            # not show a change of the failure cost or of how the means are taken.
+            if doc.get("cost_model") != COST_MODEL:
+                raise ValueError(f"--resume: {bpath}: the recorded evaluations were costed by cost model "
+                                 f"{doc.get('cost_model', 'before versions were recorded')}, this tune uses "
+                                 f"{COST_MODEL} (docs/tuning.md); their costs cannot be mixed (use another --out)")
         elif history:
             raise ValueError(f"--resume: {out / 'baseline.json'} is missing, so the {len(history)} evaluation(s) "
                              f"recorded in {hist_path} cannot be checked against the baseline the code flies now "
@@ -364,7 +375,7 @@ def cmd_tune(args):
             _check_recorded_baseline(sweep, baseline, flights, out / "baseline.json")
         if baseline is None:
             written.append(out / "baseline.json")
-            write_file_atomic(str(out / "baseline.json"), json.dumps({"flights": flights}))
+            write_file_atomic(str(out / "baseline.json"), json.dumps({"cost_model": COST_MODEL, "flights": flights}))
         records = sorted(history, key=lambda r: (r["start"], r["eval"]))
         if history:
             print(f"resuming: {len(history)} evaluation(s) recorded in {hist_path}")

@@ -241,6 +241,10 @@ def test_resume_rejects_a_baseline_the_code_no_longer_flies(tmp_path):
     assert ok.returncode == 0, ok.stderr
     assert without_wall_time(history(out / "history.csv")) == without_wall_time(rows)
     b = json.loads((out / "baseline.json").read_text())
+    # A state costed by another cost model (here: one written before the version was recorded).
+    (out / "baseline.json").write_text(json.dumps({"flights": b["flights"]}))
+    r = run(sweep, "--out", out, "--resume")
+    assert r.returncode == 1 and "cost model before versions were recorded" in r.stderr, r.stderr
     i = tiltsitter._core.METRIC_NAMES.index("overshoot_deg")
     b["flights"][1][i] *= 1.05
     (out / "baseline.json").write_text(json.dumps(b))
