@@ -180,20 +180,17 @@ void BindTune(py::module_& m) {
           py::arg("runner"), "Replace the thread pool by runner(jobs) -> metrics per job (e.g. a Dask client).")
       .def(
           "baseline",
-          [](Tuner& t, py::object flights) {
-            std::vector<Metrics> given, r;
-            if (!flights.is_none())
-              for (auto f : flights.cast<py::list>()) given.push_back(MetricsFrom(f));
+          [](Tuner& t) {
+            std::vector<Metrics> r;
             {
               py::gil_scoped_release release;
-              r = t.Baseline(flights.is_none() ? nullptr : &given);
+              r = t.Baseline();
             }
             py::list l;
             for (const auto& m : r) l.append(MetricsList(m));
             return l;
           },
-          py::arg("flights") = py::none(),
-          "Fly (or take the recorded) baseline flights on the tuning seeds; returns them (metrics per flight).")
+          "Fly the baseline flights on the tuning seeds; returns them (metrics per flight).")
       .def("baseline_means", [](const Tuner& t) {
         py::list l;
         for (const auto& m : t.objective().baseline_means()) l.append(MetricsList(m));

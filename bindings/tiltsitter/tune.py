@@ -370,7 +370,7 @@ def cmd_tune(args):
         # A resume flies the baseline again and requires the recorded one bit for bit: the replayed
         # evaluations follow their recorded costs whatever the code does, so a rebuilt model or
         # changed defaults would otherwise mix two models' flights under one normalisation.
-        flights = tuner.baseline(None)
+        flights = tuner.baseline()
         if baseline is not None:
             _check_recorded_baseline(sweep, baseline, flights, out / "baseline.json")
         if baseline is None:

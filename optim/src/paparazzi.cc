@@ -45,15 +45,11 @@ double Round15(double v) {
 // digits) the computed value stays.
 double ShortestPreimage(double computed, double stored_per_shown, const std::function<double(double)>& exported,
                         double file_value) {
-  if (!std::isfinite(computed) || computed == 0.0) return computed;
-  const double shown = computed / stored_per_shown;
-  char buf[40];
-  for (int digits = 1; digits <= 17; ++digits) {
-    std::snprintf(buf, sizeof buf, "%.*g", digits, shown);
-    const double x = std::strtod(buf, nullptr) * stored_per_shown;
-    if (exported(x) == file_value) return x;
-  }
-  return computed;
+  if (computed == 0.0) return computed;
+  const auto shown = ShortestDecimalWhere(computed / stored_per_shown, [&](double d) {
+    return exported(d * stored_per_shown) == file_value;
+  });
+  return shown ? *shown * stored_per_shown : computed;
 }
 
 bool IsAngleUnit(const std::string& u) { return u == "deg" || u == "deg/s"; }

@@ -293,17 +293,8 @@ std::vector<Metrics> Tuner::RunLocal(const std::vector<FlightJob>& jobs) {
   return out;
 }
 
-std::vector<Metrics> Tuner::Baseline(const std::vector<Metrics>* flights) {
-  const auto jobs = objective_.Jobs({}, spec_.tuning_seeds);
-  std::vector<Metrics> f;
-  if (flights) {
-    if (flights->size() != jobs.size())
-      throw ConfigError("recorded baseline has " + std::to_string(flights->size()) + " flights, the sweep needs " +
-                        std::to_string(jobs.size()));
-    f = *flights;
-  } else {
-    f = runner_(jobs);
-  }
+std::vector<Metrics> Tuner::Baseline() {
+  const std::vector<Metrics> f = runner_(objective_.Jobs({}, spec_.tuning_seeds));
   objective_.SetBaseline(f, static_cast<int>(spec_.tuning_seeds.size()));
   baseline_eval_ = objective_.Reduce(f, static_cast<int>(spec_.tuning_seeds.size()));
   return f;

@@ -168,7 +168,9 @@ TEST(Paparazzi, ImportOfTheDefaultsExportGivesTheDefaultsBitwise) {
   for (const auto& path : back.imported) {
     ASSERT_TRUE(a.count(path)) << path;
     EXPECT_EQ(a[path].text, b[path].text) << path;
-    if (a[path].text.empty()) EXPECT_EQ(a[path].value, b[path].value) << path;  // choices: NaN value
+    if (a[path].text.empty()) {  // choices have a NaN value
+      EXPECT_EQ(a[path].value, b[path].value) << path;
+    }
     ++compared;
   }
   EXPECT_GT(compared, 50);
@@ -595,7 +597,7 @@ TEST(Paparazzi, CHeaderCompilesAndMatchesTheSimulatorBitwise) {
   // Included alone, and after an airframe header that defines some of the same names with
   // other values (as generated/airframe.h of an older merge would): no redefinition, the
   // airframe's values stay, the schedule lookup is the exported one.
-  for (const std::string prelude : {std::string(),
+  for (const std::string& prelude : {std::string(),
                                     std::string("#define STABILIZATION_INDI_REF_ERR_Q 123\n"
                                                 "#define WEIGHT_SCHEDULE_N 7\n"
                                                 "#define WEIGHT_SCHEDULE_PITCH_FIRST 0.5\n"

@@ -28,11 +28,6 @@ std::string Shortest(double v) {
   return s;
 }
 
-// Shortest text of a value stored as (file value) x scale that reads back to the same stored
-// value: 60 deg stored as 60 x kDegToRad is written "60.0", not "59.99999999999999" (the
-// shortest text of the quotient). Falls back to the quotient's shortest text.
-std::string ShortestScaled(double value, double scale) { return Shortest(FileValue(value, scale)); }
-
 // Text from the input made safe for a one-line message: control characters escaped.
 std::string Printable(std::string_view text) {
   std::string out;
@@ -256,7 +251,7 @@ class Writer : public ParamVisitor {
   }
   void EndSection() override { sp_.Pop(); }
   void Real(const FieldSpec& spec, double& value) override {
-    Line(spec, ShortestScaled(value, spec.scale));
+    Line(spec, Shortest(FileValue(value, spec.scale)));  // 60.0, not 59.99999999999999
   }
   void Integer(const FieldSpec& spec, int& value) override { Line(spec, std::to_string(value)); }
   void Choice(const FieldSpec& spec, std::string& value,
@@ -541,16 +536,21 @@ bool WriteAll(const std::string& path, const std::string& content) {
 
 }  // namespace
 
-double FileValue(double stored, double scale) {
-  if (scale == 1.0 || !std::isfinite(stored)) return stored / scale;
+std::optional<double> ShortestDecimalWhere(double v, const std::function<bool(double)>& accept) {
+  if (!std::isfinite(v)) return std::nullopt;
   char buf[64];
   for (int digits = 1; digits <= 17; ++digits) {
-    auto r = std::to_chars(buf, buf + sizeof buf, stored / scale, std::chars_format::general, digits);
-    double back = 0;
-    std::from_chars(buf, r.ptr, back);
-    if (back * scale == stored) return back;
+    auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, digits);
+    double d = 0;
+    std::from_chars(buf, r.ptr, d);
+    if (accept(d)) return d;
   }
-  return stored / scale;
+  return std::nullopt;
+}
+
+double FileValue(double stored, double scale) {
+  if (scale == 1.0) return stored / scale;
+  return ShortestDecimalWhere(stored / scale, [&](double d) { return d * scale == stored; }).value_or(stored / scale);
 }
 
 void WriteFileAtomic(const std::string& path, const std::string& content) {

@@ -1,6 +1,8 @@
 // TOML loading, writing and validation of parameter structs through ParamVisitor.
 #pragma once
 
+#include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -77,5 +79,9 @@ void WriteFileAtomic(const std::string& path, const std::string& content);
 // decimal that reads back to `stored` exactly (60 for 60 deg stored in rad, not
 // 59.99999999999999); stored / scale when no decimal of up to 17 digits does.
 double FileValue(double stored, double scale);
+
+// The shortest decimal text of `v` (1 to 17 significant digits), as a double, for which
+// `accept` holds; nullopt when none does.
+std::optional<double> ShortestDecimalWhere(double v, const std::function<bool(double)>& accept);
 
 }  // namespace tiltsitter

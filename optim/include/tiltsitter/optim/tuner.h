@@ -90,9 +90,9 @@ class Tuner {
   // Runs jobs on the built-in thread pool.
   std::vector<Metrics> RunLocal(const std::vector<FlightJob>& jobs);
 
-  // Baseline flights (base config, tuning seeds) -> SetBaseline. `flights`
-  // may be given (a resumed run's recorded baseline) to skip flying them.
-  std::vector<Metrics> Baseline(const std::vector<Metrics>* flights = nullptr);
+  // Baseline flights (base config, tuning seeds) -> SetBaseline; returns them (a resume
+  // compares them with its recorded ones).
+  std::vector<Metrics> Baseline();
   // The baseline's evaluation (cost 1; its metric means and constraint values). Needs Baseline().
   const Evaluation& baseline_evaluation() const { return baseline_eval_; }
   // Cost of x (file units) on the tuning seeds.
