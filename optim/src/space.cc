@@ -191,6 +191,12 @@ std::string UnusedFieldReason(const SimConfig& config, const std::string& path) 
 }
 
 SimConfig ApplyOverrides(const SimConfig& base, const std::vector<Override>& overrides, const std::string& origin) {
+  SimConfig c = SetOverrides(base, overrides, origin);
+  Validate(c, origin);
+  return c;
+}
+
+SimConfig SetOverrides(const SimConfig& base, const std::vector<Override>& overrides, const std::string& origin) {
   std::map<std::string, double> values;
   for (const auto& [p, v] : overrides) values[p] = v;
   SimConfig c = base;
@@ -203,7 +209,6 @@ SimConfig ApplyOverrides(const SimConfig& base, const std::vector<Override>& ove
     for (const auto& e : s.errors) msg += (msg.empty() ? "" : "\n") + origin + ": " + e;
     throw ConfigError(msg);
   }
-  Validate(c, origin);
   return c;
 }
 

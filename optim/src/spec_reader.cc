@@ -195,45 +195,6 @@ void ReadBase(Reader& r, const toml::table& section, const std::string& prefix, 
 
 namespace {
 
-// True when every line of a validation error is a rule ("origin: [section] key, key: rule" or,
-// outside a section, "origin: path, path: rule") whose keys include a tuned field other than
-// `path`. A range error ("origin: path = value: rule") is not. A key written as a pattern
-// ("pitch0_deg.. pitch{knots-1}_deg") stands for every key that begins like it.
-bool RuleAcrossTunedFields(const std::string& what, const std::string& origin, const std::string& path,
-                           const std::set<std::string>& tuned) {
-  std::istringstream lines(what);
-  std::string line;
-  bool any = false;
-  while (std::getline(lines, line)) {
-    if (line.compare(0, origin.size() + 2, origin + ": ") != 0) return false;
-    std::string rest = line.substr(origin.size() + 2), section;
-    if (!rest.empty() && rest[0] == '[') {
-      const size_t close = rest.find("] ");
-      if (close == std::string::npos) return false;
-      section = rest.substr(1, close - 1);
-      rest = rest.substr(close + 2);
-    }
-    const size_t colon = rest.find(": ");
-    if (colon == std::string::npos) return false;
-    const std::string keys = rest.substr(0, colon);
-    if (keys.find(" = ") != std::string::npos) return false;  // a value out of its range
-    bool other = false;
-    std::istringstream list(keys);
-    for (std::string k; std::getline(list, k, ',');) {
-      k.erase(0, k.find_first_not_of(' '));
-      const bool pattern = k.find("..") != std::string::npos || k.find('{') != std::string::npos;
-      const std::string stem = pattern ? k.substr(0, k.find_first_of("0123456789{.")) : k;
-      const std::string full =
-          stem.find('.') == std::string::npos && !section.empty() ? section + "." + stem : stem;
-      for (const auto& t : tuned)
-        other = other || (t != path && (pattern ? t.rfind(full, 0) == 0 : t == full));
-    }
-    if (!other) return false;
-    any = true;
-  }
-  return any;
-}
-
 }  // namespace
 
 ParameterSpace ReadParams(Reader& r, const toml::table& doc, const SimConfig& base) {
@@ -317,17 +278,24 @@ ParameterSpace ReadParams(Reader& r, const toml::table& doc, const SimConfig& ba
       }
     }
     // Each bound must itself be a valid value of the field.
+    // A rule that links this field to another tuned field is judged per evaluation instead.
     for (double b : {p.lower, p.upper}) {
+      std::string why;
       try {
-        ApplyOverrides(base, {{p.path, b}}, r.origin());
+        SimConfig cfg = SetOverrides(base, {{p.path, b}}, r.origin());
+        for (const Violation& v : Violations(cfg, r.origin())) {
+          bool other = false;
+          for (const auto& key : v.keys)
+            for (const auto& f : tuned) other = other || (v.rule && f != p.path && key.Names(f));
+          if (other) continue;
+          const size_t colon = v.message.find(": ");
+          why += (why.empty() ? "" : "; ") + (colon == std::string::npos ? v.message : v.message.substr(colon + 2));
+        }
       } catch (const ConfigError& e) {
-        std::string what = e.what();
-        if (RuleAcrossTunedFields(what, r.origin(), p.path, tuned)) continue;
-        const size_t c = what.find(": ");
-        r.Error(t, P + (b == p.lower ? "lower" : "upper"),
-                " = " + Num(b) + ": invalid value of " + p.path + " (" +
-                    (c == std::string::npos ? what : what.substr(c + 2)) + ")");
+        why = e.what();
       }
+      if (!why.empty())
+        r.Error(t, P + (b == p.lower ? "lower" : "upper"), " = " + Num(b) + ": invalid value of " + p.path + " (" + why + ")");
     }
     params.push_back(p);
   }

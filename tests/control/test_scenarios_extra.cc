@@ -207,7 +207,9 @@ TEST(ScenariosExtra, ATransitionThatEndsInACrashIsAnAttempt) {
     const auto& w = r.summary.transitions;
     for (size_t i = 0; i < w.size(); ++i) {
       const bool late = w[i].t_end > r.summary.duration - kTransitionHoldTime;
-      if (late) EXPECT_FALSE(w[i].completed) << alt << " m: window " << i << " ends " << w[i].t_end;
+      if (late) {
+        EXPECT_FALSE(w[i].completed) << alt << " m: window " << i << " ends " << w[i].t_end;
+      }
       // Reached forward flight: the next window starts from the forward side.
       const bool reached = w[i].to_forward && i + 1 < w.size() && !w[i + 1].to_forward;
       if (reached && late) ++tumbles;

@@ -148,6 +148,55 @@ TEST(Params, AerodynamicCentreIsCheckedAgainstThePlanform) {
   EXPECT_NE(e.find("wing.tip_chord"), std::string::npos) << e;  // the rule names the chords
 }
 
+// Violations gives each broken range or rule as data: the full paths of the keys it names (a
+// bare key takes its section's path, a key pattern its stem) and the line the validator throws.
+TEST(Params, ViolationsNameTheirKeysAsFullPaths) {
+  SimConfig c;
+  c.airframe.mass.mass = -1;                                         // a range, top-level section
+  c.airframe.wing.tip_chord = c.airframe.wing.root_chord + 0.01;     // a rule with dotted keys
+  c.controller.indi.filt_cutoff = 0.6 * c.controller.indi.rate;      // a rule with bare keys
+  c.controller.schedule.tilt.shape = "pchip";
+  c.controller.schedule.tilt.knot_pitch[2] = c.controller.schedule.tilt.knot_pitch[1];  // a key pattern
+  const auto v = Violations(c, "x.toml");
+  auto find = [&](const std::string& text) {
+    for (const auto& x : v)
+      if (x.message.find(text) != std::string::npos) return &x;
+    ADD_FAILURE() << "no violation with " << text;
+    return static_cast<const Violation*>(nullptr);
+  };
+  const Violation* range = find("mass.mass = -1");
+  const Violation* chords = find("tip chord must be <= root chord");
+  const Violation* nyquist = find("filt_cutoff < rate / 2");
+  const Violation* knots = find("knot pitches must be strictly increasing");
+  ASSERT_TRUE(range && chords && nyquist && knots);
+  EXPECT_FALSE(range->rule);
+  ASSERT_EQ(range->keys.size(), 1u);
+  EXPECT_EQ(range->keys[0].path, "mass.mass");
+  EXPECT_TRUE(chords->rule);
+  ASSERT_EQ(chords->keys.size(), 2u);
+  EXPECT_EQ(chords->keys[0].path, "wing.tip_chord");
+  EXPECT_EQ(chords->keys[1].path, "wing.root_chord");
+  ASSERT_EQ(nyquist->keys.size(), 2u);
+  EXPECT_EQ(nyquist->keys[0].path, "controller.indi.filt_cutoff");
+  EXPECT_EQ(nyquist->keys[1].path, "controller.indi.rate");
+  ASSERT_EQ(knots->keys.size(), 1u);
+  EXPECT_TRUE(knots->keys[0].pattern);
+  EXPECT_TRUE(knots->keys[0].Names("controller.schedule.tilt.pitch3_deg"));
+  EXPECT_FALSE(knots->keys[0].Names("controller.schedule.elevon.pitch3_deg"));
+  EXPECT_FALSE(chords->keys[0].Names("wing.tip_chord_x"));
+  // The thrown error is these lines, in order.
+  std::string joined;
+  for (const auto& x : v) joined += (joined.empty() ? "" : "\n") + x.message;
+  try {
+    Validate(c, "x.toml");
+    ADD_FAILURE() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()), joined);
+  }
+  SimConfig ok;
+  EXPECT_TRUE(Violations(ok, "x.toml").empty());
+}
+
 TEST(Params, WindEstimatorNoisesAreBoundedAndTheOldGainIsGone) {
   // Bounded so the estimator's covariance (squares of these) stays finite.
   std::string e = LoadError("[controller.guidance]\nwind_prior_sigma = 500\n");

@@ -240,7 +240,9 @@ void ExpectPivotRoundTrip(const SimConfig& p, const std::string& form) {
                         "STABILIZATION_INDI_PIVOT_GAIN_I"})
     EXPECT_TRUE(Near(da.at(n)[0], db.at(n)[0])) << n;
   EXPECT_EQ(da.count("STABILIZATION_INDI_TAKEOFF_CUTOFF_Q"), a.rate_cutoff > 0 ? 1u : 0u);
-  if (a.rate_cutoff > 0) EXPECT_EQ(da.at("STABILIZATION_INDI_TAKEOFF_CUTOFF_Q"), db.at("STABILIZATION_INDI_TAKEOFF_CUTOFF_Q"));
+  if (a.rate_cutoff > 0) {
+    EXPECT_EQ(da.at("STABILIZATION_INDI_TAKEOFF_CUTOFF_Q"), db.at("STABILIZATION_INDI_TAKEOFF_CUTOFF_Q"));
+  }
 }
 
 TEST(Paparazzi, PivotGainsRoundTripInBothForms) {

@@ -228,14 +228,38 @@ class Validator : public ParamVisitor {
       if (c == value) return;
     Fail(spec.key, "\"" + value + "\"", "is not an allowed choice");
   }
+  // `keys` lists the rule's keys, comma separated: a dotted key is a full path, a bare one is
+  // in the current section; a key with ".." or "{" is a pattern (the knots' pitches).
   void Rule(bool holds, std::string_view keys, std::string_view rule) override {
-    if (!holds) errors_.push_back(origin_ + ": " + InSection(path_) + std::string(keys) + ": " + std::string(rule));
+    if (holds) return;
+    Violation v;
+    v.rule = true;
+    v.message = origin_ + ": " + InSection(path_) + std::string(keys) + ": " + std::string(rule);
+    size_t start = 0;
+    while (start <= keys.size()) {
+      const size_t comma = std::min(keys.find(',', start), keys.size());
+      std::string_view k = keys.substr(start, comma - start);
+      while (!k.empty() && k.front() == ' ') k.remove_prefix(1);
+      while (!k.empty() && k.back() == ' ') k.remove_suffix(1);
+      if (!k.empty()) {
+        Violation::Key key;
+        key.pattern = k.find("..") != std::string_view::npos || k.find('{') != std::string_view::npos;
+        if (key.pattern) k = k.substr(0, k.find_first_of("0123456789{."));  // its stem ("pitch")
+        key.path = k.find('.') == std::string_view::npos || key.pattern ? Join(path_, k) : std::string(k);
+        v.keys.push_back(std::move(key));
+      }
+      start = comma + 1;
+    }
+    out_.push_back(std::move(v));
   }
-  std::vector<std::string> errors_;
+  std::vector<Violation> out_;
 
  private:
   void Fail(std::string_view key, const std::string& v, const std::string& rule) {
-    errors_.push_back(origin_ + ": " + Join(path_, key) + " = " + v + ": " + rule);
+    Violation x;
+    x.keys.push_back({Join(path_, key), false});
+    x.message = origin_ + ": " + Join(path_, key) + " = " + v + ": " + rule;
+    out_.push_back(std::move(x));
   }
   std::string origin_;
   SectionPath sp_;
@@ -487,9 +511,7 @@ void LoadTomlString(const std::string& text, const std::string& origin, VisitFn 
   reader.CheckUnknown(table, "");
   if (!reader.errors_.empty()) Throw(reader.errors_);
   // Cross-field rules are checked on the merged values (defaults + file).
-  Validator v(origin);
-  root(v);
-  if (!v.errors_.empty()) Throw(v.errors_);
+  ValidateParams(root, origin);
 }
 
 std::string ReadTextFile(const std::string& path) {
@@ -503,10 +525,18 @@ std::string ReadTextFile(const std::string& path) {
   return ss.str();
 }
 
-void ValidateParams(VisitFn root, const std::string& origin) {
+std::vector<Violation> FindViolations(VisitFn root, const std::string& origin) {
   Validator v(origin);
   root(v);
-  if (!v.errors_.empty()) Throw(v.errors_);
+  return std::move(v.out_);
+}
+
+bool Violation::Key::Names(const std::string& p) const { return pattern ? p.rfind(path, 0) == 0 : p == path; }
+
+void ValidateParams(VisitFn root, const std::string& origin) {
+  std::vector<std::string> errors;
+  for (const auto& v : FindViolations(root, origin)) errors.push_back(v.message);
+  if (!errors.empty()) Throw(errors);
 }
 
 std::string ToTomlString(VisitFn root, const std::string& header) {

@@ -47,6 +47,27 @@ void LoadTomlFile(const std::string& path, T& root) {
 
 // Validates ranges and rules of `root`; throws ConfigError naming `origin`.
 void ValidateParams(VisitFn root, const std::string& origin);
+
+// One broken range or rule of a validation, as data: the dotted paths of the keys it names (a
+// range: its field; a rule: every key the rule links) and the message line ValidateParams throws
+// for it. A key pattern such as "pitch0_deg.. pitch{knots-1}_deg" is kept as its stem
+// ("controller.schedule.tilt.pitch") with `pattern` set.
+struct Violation {
+  struct Key {
+    std::string path;  // full dotted path (the section's path prefixed to a bare key); a pattern's stem
+    bool pattern = false;
+    // True when the key names the config path `p` (a pattern: p starts with its stem).
+    bool Names(const std::string& p) const;
+  };
+  bool rule = false;  // a rule linking fields (false: one value out of its range or choices)
+  std::vector<Key> keys;
+  std::string message;
+};
+std::vector<Violation> FindViolations(VisitFn root, const std::string& origin);
+template <Visitable T>
+std::vector<Violation> Violations(T& root, const std::string& origin) {
+  return FindViolations(VisitFn::Of(root), origin);
+}
 template <Visitable T>
 void Validate(T& root, const std::string& origin = "<defaults>") {
   ValidateParams(VisitFn::Of(root), origin);

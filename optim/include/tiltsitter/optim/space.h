@@ -61,6 +61,10 @@ std::string UnusedFieldReason(const SimConfig& config, const std::string& path);
 // the rule (unknown path, integer or choice field, violated range or rule).
 SimConfig ApplyOverrides(const SimConfig& base, const std::vector<Override>& overrides,
                          const std::string& origin);
+// ApplyOverrides without the validation of ranges and rules (Violations gives them as data);
+// unknown paths and non-real fields are still refused.
+SimConfig SetOverrides(const SimConfig& base, const std::vector<Override>& overrides,
+                       const std::string& origin);
 
 // A parameter file: the base file's text (may be empty) with `overrides` (file
 // units) set, `header` as comment lines at the top; loadable by `fly --params`.
