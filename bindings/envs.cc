@@ -33,12 +33,21 @@ using DoubleArray = py::array_t<double, py::array::c_style | py::array::forcecas
 // Actions as float32, read through float64: a finite value beyond float's range is clamped to
 // it (the env clips every entry to [-1, 1] anyway; a direct cast made 1e300 an "inf" the user
 // never gave); NaN and inf stay as they are and the env rejects them by name. Values in range
-// round exactly as numpy's cast. Null when the input is not numeric.
-FloatArray ActionsAsFloat(py::handle in) {
+// round exactly as numpy's cast. Anything but real numbers (strings, complex, bool, objects such
+// as None) is refused naming `what` and the dtype: a cast would read "0.5" as 0.5 or drop an
+// imaginary part.
+FloatArray ActionsAsFloat(py::handle in, const char* what) {
   // float32 (what gymnasium's Box samples and most policies give) holds no value beyond float's
   // range: used as it is, without a copy (a C-contiguous array is a view).
   if (py::isinstance<py::array_t<float>>(in)) return FloatArray::ensure(in);
-  DoubleArray d = DoubleArray::ensure(in);
+  const py::array any = py::array::ensure(in);
+  if (!any) throw py::type_error(std::string(what) + " must be an array of real numbers");
+  const char kind = any.dtype().kind();
+  if (kind != 'f' && kind != 'i' && kind != 'u') {
+    throw py::type_error(std::string(what) + " must hold real numbers (float or int); got dtype " +
+                         std::string(py::str(any.dtype())));
+  }
+  DoubleArray d = DoubleArray::ensure(any);
   if (!d) return FloatArray();
   std::vector<py::ssize_t> shape(d.shape(), d.shape() + d.ndim());
   FloatArray f(shape);
@@ -185,7 +194,7 @@ void BindEnvs(py::module_& m) {
            },
            "Start an episode; returns the observation (float32, observation_dim).")
       .def("step", [](Env& e, py::handle action_in) {
-             FloatArray action = ActionsAsFloat(action_in);
+             FloatArray action = ActionsAsFloat(action_in, "action");
              if (!action) throw py::value_error("action must be a numeric array of shape (" + std::to_string(e.action_dim()) + ",)");
              if (action.ndim() != 1 || action.shape(0) != e.action_dim()) {
                throw py::value_error("action must have shape (" + std::to_string(e.action_dim()) + ",); got shape " +
@@ -239,7 +248,7 @@ void BindEnvs(py::module_& m) {
            py::arg("seeds") = py::none(), py::arg("mask") = py::none(),
            "Reset the masked envs (all if mask is None), seeding env i with seeds[i] first if given.")
       .def("step", [](VectorEnv& v, py::handle actions_in) {
-             FloatArray a = ActionsAsFloat(actions_in);
+             FloatArray a = ActionsAsFloat(actions_in, "actions");
              const auto n = static_cast<py::ssize_t>(v.num_envs());
              if (!a || a.ndim() != 2 || a.shape(0) != n || a.shape(1) != v.action_dim()) {
                throw py::value_error("actions must have shape (" + std::to_string(n) + ", " +

@@ -116,9 +116,7 @@ StepResult Env::Step(const float* action, float* obs) {
   mode_->SetAction(action_.data(), *sim_, task_->target());
   double contact_speed = 0.0;  // see StepView::contact_speed
   for (int k = 0; k < config_.physics_steps_per_action; ++k) {
-    ActuatorVector u = mode_->Command(*sim_, task_->target());
-    u[kThrustL] *= thrust_scale_;
-    u[kThrustR] *= thrust_scale_;
+    const ActuatorVector u = mode_->Command(*sim_, task_->target());
     const double speed_before = sim_->state().v_W.norm();
     sim_->Step(u);
     if (sim_->diverged() || !StateIsSane(sim_->state())) break;  // the task terminates it as diverged

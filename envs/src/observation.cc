@@ -28,7 +28,7 @@ void BuildObservation(const Simulator& sim, const Task& task, ObservationSource 
   }
   for (int i = 0; i < 3; ++i) out[k++] = ClipObs(w_B[i] / kObsRateScale, kObsBound);
   for (int i = 0; i < 3; ++i) out[k++] = ClipObs(v_W[i] / kObsSpeedScale, kObsBound);
-  const Vector3d e_W = task.target().p_W - p_W;
+  const Vector3d e_W = task.PositionError(p_W);
   for (int i = 0; i < 3; ++i) out[k++] = ClipObs(e_W[i] / kObsPosScale, kObsBound);
   out[k++] = ClipObs(-p_W.z() / kObsPosScale, kObsBound);
   out[k++] = ClipObs(airspeed / kObsSpeedScale, kObsBound);
@@ -36,7 +36,7 @@ void BuildObservation(const Simulator& sim, const Task& task, ObservationSource 
   NormaliseActuators(sim.actuator_state(), ActuatorLower(a), ActuatorUpper(a), out + k);
   k += kNumActuators;
   for (int i = 0; i < action_dim; ++i) out[k++] = ClipObs(prev_action[i], 1.0f);
-  task.ExtraObservation(sim, out + k);
+  task.ExtraObservation(sim, p_W, out + k);
   for (int i = 0; i < task.extra_obs_dim(); ++i) out[k + i] = ClipObs(out[k + i], kObsBound);
 }
 

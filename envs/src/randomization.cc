@@ -56,6 +56,9 @@ RandomizedPlant Randomize(const SimConfig& nominal, const RandomizationParams& p
   a.actuators.servo_tau *= servo_tau;
   a.actuators.motor_tau *= motor_tau;
   a.aero.flap_efficiency *= flap;
+  // The propeller's thrust at a given motor state: the actuator state the agent observes is
+  // the same as the nominal plant's, only the force differs.
+  a.rotor.thrust_gain *= thrust;
   out.thrust_scale = thrust;
 
   WindParams& w = out.config.wind;

@@ -59,8 +59,8 @@ double TiltFromUp(const Quaterniond& q_WB) {
 }
 
 bool StateIsSane(const BodyState& s) {
-  const bool finite = s.p_W.allFinite() && s.v_W.allFinite() && s.w_B.allFinite() && s.q_WB.coeffs().allFinite();
-  return finite && s.v_W.norm() < 200.0 && s.w_B.norm() < 200.0 && s.p_W.norm() < 1e4;
+  // The bounds are the simulator's ([sim] max_speed, max_body_rate, max_distance: diverged()).
+  return s.p_W.allFinite() && s.v_W.allFinite() && s.w_B.allFinite() && s.q_WB.coeffs().allFinite();
 }
 
 double ActionChange(const StepView& view) {

@@ -218,7 +218,7 @@ Outcome TransitionTask::Evaluate(const StepView& view) {
   return Finish(r, term, success, p.common);
 }
 
-void TransitionTask::ExtraObservation(const Simulator& sim, float* out) const {
+void TransitionTask::ExtraObservation(const Simulator& sim, const Vector3d&, float* out) const {
   out[0] = ClipObs(target_.v_W.x() / kObsSpeedScale, kObsBound);
   out[1] = ClipObs(target_.v_W.y() / kObsSpeedScale, kObsBound);
   out[2] = target_.forward ? 1.0f : 0.0f;
@@ -304,10 +304,10 @@ Outcome WaypointsTask::Evaluate(const StepView& view) {
   return Finish(r, term, success, p.common);
 }
 
-void WaypointsTask::ExtraObservation(const Simulator& sim, float* out) const {
+void WaypointsTask::ExtraObservation(const Simulator&, const Vector3d& p_obs_W, float* out) const {
   // The waypoint after the current one (the current one again on the last leg).
   const int next = std::min(current_ + 1, params_.num_waypoints);
-  const Vector3d e = (waypoints_[next] - sim.state().p_W) / kObsPosScale;
+  const Vector3d e = (waypoints_[next] - p_obs_W) / kObsPosScale;
   for (int i = 0; i < 3; ++i) out[i] = ClipObs(e[i], kObsBound);
   out[3] = static_cast<float>(params_.num_waypoints - current_ + 1) / static_cast<float>(params_.num_waypoints);
 }

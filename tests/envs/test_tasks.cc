@@ -172,7 +172,10 @@ TEST(PivotTakeoff, LyingStillIsNotACrashAndEarnsLessThanHovering) {
   for (int k = 0; k < 100; ++k) {
     const StepResult r = env.Step(act.data(), obs.data());
     ASSERT_FALSE(r.terminated) << TerminationName(env.info().termination);
-    EXPECT_LT(r.reward, 0.0);
+    // Less than hovering at the target (up to 1 per step), but above 0: waiting on the ground
+    // must return more than a crash (-100) that ends the episode early.
+    EXPECT_GT(r.reward, 0.0);
+    EXPECT_LT(r.reward, 0.5);
     EXPECT_TRUE(env.info().contact.any);
   }
   EXPECT_FALSE(env.info().success);

@@ -425,6 +425,107 @@ def test_domain_randomization_changes_the_plant_per_episode():
     assert len(masses) == 5
 
 
+def test_actions_that_are_not_real_numbers_are_refused():
+    env = gym.make("tiltsitter/Hover-v0")
+    env.reset(seed=0)
+    venv = TiltsitterVectorEnv(num_envs=2, task="Hover")
+    venv.reset(seed=0)
+    for bad, dtype in [(np.full(6, "0.5"), "<U3"), (np.full(6, 0.5 + 0.5j), "complex128"),
+                       (np.ones(6, dtype=bool), "bool"), ([0.0] * 5 + [None], "object"), (None, "object")]:
+        with pytest.raises(TypeError, match=f"action must hold real numbers.*got dtype {dtype}"):
+            env.step(bad)
+        rows = bad if bad is None else np.array([bad, bad])
+        with pytest.raises(TypeError, match=f"actions must hold real numbers.*got dtype {dtype}"):
+            venv.step(rows)
+    # Integers are numbers: accepted (and clipped to the box).
+    _, _, _, _, info = env.step(np.array([0, 0, 0, 0, 0, 2]))
+    assert info["action_clipped"]
+
+
+def test_sensors_observation_takes_every_position_from_the_gps():
+    """With observation_source="sensors" no entry carries the true position: the waypoint after
+    the current one and the current one are both relative to the GPS fix, and Transition's error
+    is the height error of the fix (the horizontal target follows the aircraft)."""
+    env = gym.make("tiltsitter/Waypoints-v0", observation_source="sensors", task_options={"num_waypoints": 1})
+    obs, info = env.reset(seed=3)
+    gps_off = []
+    for _ in range(60):
+        obs, _, term, trunc, info = env.step(np.zeros(6, np.float32))
+        # One waypoint: the "next" is the current one, through the same position.
+        np.testing.assert_array_equal(obs[32:35], obs[15:18])
+        true_error = (info["target_W"] - info["p_W"]) / 5.0
+        gps_off.append(np.abs(obs[15:18] - true_error).max())
+        if term or trunc:
+            break
+    assert max(gps_off) > 1e-3  # the GPS error shows: the entries are not the true position's
+    env = gym.make("tiltsitter/Transition-v0", observation_source="sensors")
+    env.reset(seed=1)
+    for _ in range(100):
+        obs, _, term, trunc, info = env.step(np.zeros(6, np.float32))
+        assert obs[15] == 0 and obs[16] == 0
+        # The height error and the height come from one (GPS) height: error = start - (-height).
+        assert obs[17] == pytest.approx(-20.0 / 5.0 + obs[18], abs=1e-6)
+        if term or trunc:
+            break
+
+
+def test_randomised_thrust_gain_is_hidden_in_the_actuator_state():
+    """thrust_scale scales the propeller's force, not the motor: the observed actuator state is
+    the nominal plant's for the same actions, while the flight differs."""
+    only_thrust = {k: 0.0 for k in ("mass", "cg_offset", "inertia", "actuator_tau", "flap_efficiency")}
+    nominal = gym.make("tiltsitter/Hover-v0", domain_randomization={**only_thrust, "thrust_scale": 0.0})
+    spread = gym.make("tiltsitter/Hover-v0", domain_randomization={**only_thrust, "thrust_scale": 0.1})
+    a_obs, a_info = nominal.reset(seed=4)
+    b_obs, b_info = spread.reset(seed=4)
+    assert a_info["thrust_scale"] == 1.0 and abs(b_info["thrust_scale"] - 1.0) > 1e-3
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        act = rng.uniform(-1, 1, 6).astype(np.float32)
+        a_obs, _, _, _, a_info = nominal.step(act)
+        b_obs, _, _, _, b_info = spread.step(act)
+        np.testing.assert_array_equal(a_obs[20:26], b_obs[20:26])
+        np.testing.assert_array_equal(a_info["actuator_state"], b_info["actuator_state"])
+    assert np.abs(a_info["v_W"] - b_info["v_W"]).max() > 1e-3  # the force differs
+
+
+def test_pivot_takeoff_never_pays_for_a_crash():
+    """Waiting on the ground returns more than ending the episode by a crash, and the baseline
+    take-off more than waiting."""
+    def episode(env, policy, seed=0):
+        env.reset(seed=seed)
+        total = 0.0
+        while True:
+            _, r, term, trunc, info = env.step(policy)
+            total += r
+            if term or trunc:
+                return total, info["termination"]
+    env = gym.make("tiltsitter/PivotTakeoff-v0")
+    wait, end = episode(env, np.array([0, 0, -1, -1, 0, 0], np.float32))
+    assert end == "time_limit"
+    for crash in ([1, 1, 1, 1, 0, 0], [-1, -1, 1, 1, 0, 0], [0, 0, 1, 1, 1, 1]):
+        ret, end = episode(env, np.array(crash, np.float32))
+        assert end in ("crash", "attitude", "arena")
+        assert ret < wait, (crash, ret, wait)
+    baseline, _ = episode(gym.make("tiltsitter/PivotTakeoff-v0", action_mode="residual"), np.zeros(6, np.float32))
+    assert baseline > wait
+
+
+def test_divergence_bounds_are_the_configs():
+    """A hover 12 km up is inside the simulator's bounds ([sim] max_distance 1e5 m): it flies;
+    a tighter max_distance ends it as diverged, naming the bound."""
+    env = gym.make("tiltsitter/Hover-v0", task_options={"altitude": 12000.0})
+    env.reset(seed=0)
+    _, _, term, _, info = env.step(np.zeros(6, np.float32))
+    assert not term and info["termination"] == "none"
+    cfg = tiltsitter.load_config(None)
+    cfg.load_string("[sim]\nmax_distance = 5000\n", "tight.toml")
+    env = gym.make("tiltsitter/Hover-v0", config=cfg, task_options={"altitude": 12000.0})
+    env.reset(seed=0)
+    _, _, term, _, info = env.step(np.zeros(6, np.float32))
+    assert term and info["termination"] == "diverged"
+    assert str(info["divergence"]).startswith("out_of_bounds"), info["divergence"]
+
+
 def test_train_ppo_smoke_runs(tmp_path):
     """The PPO example end to end for a few thousand steps (needs the optional extra `rl`)."""
     pytest.importorskip("stable_baselines3")

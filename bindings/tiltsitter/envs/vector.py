@@ -149,6 +149,8 @@ class TiltsitterVectorEnv(VectorEnv):
         if not self._was_reset.all():
             raise RuntimeError("call reset() before step(): the envs have not been reset")
         a = np.asarray(actions)  # the C++ side reads it as float64 and clamps what float32 cannot hold
+        if a.dtype.kind not in "fiu":
+            raise TypeError(f"actions must hold real numbers (float or int); got dtype {a.dtype}")
         if a.shape != (self.num_envs, self.single_action_space.shape[0]):
             raise ValueError(f"actions must have shape {(self.num_envs, self.single_action_space.shape[0])}; "
                              f"got {a.shape}")

@@ -449,9 +449,9 @@ Wrench AeroModel::Compute(const BodyState& body, const ActuatorVector& act, cons
     const double v_ax = v_hub.dot(n);
     const Vector3d v_edge_vec = v_hub - v_ax * n;
     const double v_edge = v_edge_vec.norm();
-    const double t_static = act[kThrustL + k];
+    const double t_static = act[kThrustL + k];  // the motor state: static thrust on the airframe's curve
     const double omega = RotorSpeed(t_static);
-    const double T = opt.rotor_aero ? RotorThrust(t_static, v_ax) : std::max(t_static, 0.0);
+    const double T = rp.thrust_gain * (opt.rotor_aero ? RotorThrust(t_static, v_ax) : std::max(t_static, 0.0));
 
     Vector3d f = T * n;
     if (opt.rotor_aero && v_edge > 1e-9 && omega > 1e-6) {

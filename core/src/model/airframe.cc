@@ -119,6 +119,9 @@ void RotorParams::Visit(ParamVisitor& v) {
               Range::Positive()), zero_thrust_advance);
   v.Real(Spec("h_force_coeff", "-", "estimate", "H-force / (thrust * mu), mu = edgewise advance ratio",
               Range::NonNegative()), h_force_coeff);
+  v.Real(Spec("thrust_gain", "-", "convention",
+              "delivered thrust / the thrust curve's at the same motor state (a propeller spread; the controller assumes 1)",
+              Range::Positive()), thrust_gain);
   v.Integer(Spec("spin_left", "-", "estimate", "+1: left rotor spins positive about its thrust axis",
                  Range::Closed(-1, 1)), spin_left);
   v.Rule(spin_left != 0, "rotor.spin_left", "must be +1 or -1");

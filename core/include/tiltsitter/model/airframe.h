@@ -65,6 +65,7 @@ struct RotorParams {
   double rotor_inertia = 1.2e-5;  // kg m^2, propeller + motor bell about its axis
   double zero_thrust_advance = 0.85;  // -, advance ratio J at which thrust vanishes
   double h_force_coeff = 0.15;  // -, H-force / (thrust * edgewise advance ratio mu)
+  double thrust_gain = 1.0;     // -, delivered thrust / the curve's at the same motor state (rotor speed)
   int spin_left = 1;            // +1: left rotor spins positive about its thrust axis (-z_B)
   void Visit(ParamVisitor& v);
   double max_thrust() const;    // N, static thrust at pprz_max

@@ -18,7 +18,7 @@ struct RandomizationParams {
   double cg_offset = 0.005;     // m, CG moved along the chord by U(-x, x)
   double inertia = 0.15;        // -, all three moments scaled by one factor U(1 - x, 1 + x) (keeps the triangle inequalities)
   double actuator_tau = 0.3;    // -, servo and motor time constants each scaled by U(1 - x, 1 + x)
-  double thrust_scale = 0.1;    // -, delivered thrust = command * U(1 - x, 1 + x), hidden from the agent
+  double thrust_scale = 0.1;    // -, rotor.thrust_gain x U(1 - x, 1 + x): delivered thrust per motor state, hidden from the agent
   double flap_efficiency = 0.2; // -, elevon effectiveness (aero.flap_efficiency) scaled by U(1 - x, 1 + x)
   double wind_intensity_min = 1.0;  // -, wind speeds (mean, turbulence, gusts) scaled by U(min, max)
   double wind_intensity_max = 1.0;  // -
@@ -30,7 +30,7 @@ struct RandomizationParams {
 // One episode's draw.
 struct RandomizedPlant {
   SimConfig config;          // the plant to simulate
-  double thrust_scale = 1.0; // -, applied to the thrust commands
+  double thrust_scale = 1.0; // -, the factor applied to config.airframe.rotor.thrust_gain
 };
 
 // Throws ConfigError naming a bad field or an unknown preset.

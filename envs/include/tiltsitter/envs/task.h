@@ -22,7 +22,7 @@ namespace tiltsitter::envs {
 // Why an episode ended (kNone while it runs). Codes are stable: python sees them as int8.
 enum class Termination : std::int8_t {
   kNone = 0,
-  kSuccess = 1,   // the task's goal reached (PivotLanding, Waypoints end the episode on it)
+  kSuccess = 1,   // the task's goal reached (Waypoints ends the episode on it; PivotLanding runs on)
   kCrash = 2,     // ground contact the task forbids, or too hard (faster than crash_speed)
   kAttitude = 3,  // thrust axis tilted beyond max_tilt from up
   kArena = 4,     // left the arena
@@ -104,8 +104,12 @@ class Task {
   virtual Outcome Evaluate(const StepView& view) = 0;
   // Target at the current instant (after Reset / Evaluate).
   virtual const TaskTarget& target() const = 0;
-  // Writes extra_obs_dim() observation entries (already scaled, see docs/envs.md).
-  virtual void ExtraObservation(const Simulator& sim, float* out) const {}
+  // The observation's position error to the target, from the position the observation has
+  // (`p_obs_W`: the true one, or the GPS fix with observation_source "sensors").
+  virtual Vector3d PositionError(const Vector3d& p_obs_W) const { return target().p_W - p_obs_W; }
+  // Writes extra_obs_dim() observation entries (already scaled, see docs/envs.md); positions
+  // are taken relative to `p_obs_W`.
+  virtual void ExtraObservation(const Simulator& sim, const Vector3d& p_obs_W, float* out) const {}
   // The baseline's plan for the episode just drawn (after Reset; tasks.h says what each flies).
   virtual BaselineMission Baseline(const Simulator& sim) const = 0;
   // Centre of the arena (m, NED) for info and rendering.
@@ -133,8 +137,8 @@ std::unique_ptr<Task> MakeTask(std::string_view name);
 
 // Angle (rad) between the thrust axis -z_B and up (-z_W).
 double TiltFromUp(const Quaterniond& q_WB);
-// True when the state is finite and within bounds no flight can reach
-// (|v| < 200 m/s, |w| < 200 rad/s, |p| < 1e4 m).
+// True when the state is finite (the bounds on speed, rate and distance are the
+// simulator's [sim] limits, Simulator::diverged()).
 bool StateIsSane(const BodyState& s);
 // Mean squared difference of two actions.
 double ActionChange(const StepView& view);

@@ -65,9 +65,12 @@ struct PivotTakeoffParams {
   double altitude = 2.0;          // m, target height of the CG above the ground
   double reset_tilt_range = 0.0;  // rad, initial rotor tilt drawn in +-this
   double w_alive = 1.0;           // -, reward per step
-  double w_pos = 0.5;             // 1/m, weight on the position error
+  // Lying at the start (about 2 m from the target, 90 deg from upright) earns
+  // 1 - 0.25 * 2 - 0.25 = +0.25 per step, so ending the episode by a crash never pays
+  // more than waiting (with 0.5 / 0.5 it earned -0.5: a crash at once returned -107, waiting -398).
+  double w_pos = 0.25;            // 1/m, weight on the position error
   double w_vel = 0.1;             // 1/(m/s)
-  double w_tilt = 0.5;            // -, weight on 1 - cos(tilt from up)
+  double w_tilt = 0.25;           // -, weight on 1 - cos(tilt from up)
   double success_radius = 0.3;    // m, hover within this of the target counts as success
   void Visit(ParamVisitor& v);
 };
@@ -111,7 +114,11 @@ class TransitionTask final : public Task {
   InitialCondition Reset(Rng& rng, const Airframe& airframe) override;
   Outcome Evaluate(const StepView& view) override;
   const TaskTarget& target() const override { return target_; }
-  void ExtraObservation(const Simulator& sim, float* out) const override;
+  // Only the height is held: the error is along z (the horizontal target follows the aircraft).
+  Vector3d PositionError(const Vector3d& p_obs_W) const override {
+    return Vector3d(0, 0, start_W_.z() - p_obs_W.z());
+  }
+  void ExtraObservation(const Simulator& sim, const Vector3d& p_obs_W, float* out) const override;
   BaselineMission Baseline(const Simulator& sim) const override;
   Vector3d arena_center_W() const override { return start_W_; }
   std::optional<LowestStart> lowest_start() const override { return LowestStart{params_.altitude, "altitude"}; }
@@ -153,7 +160,7 @@ class WaypointsTask final : public Task {
   InitialCondition Reset(Rng& rng, const Airframe& airframe) override;
   Outcome Evaluate(const StepView& view) override;
   const TaskTarget& target() const override { return target_; }
-  void ExtraObservation(const Simulator& sim, float* out) const override;
+  void ExtraObservation(const Simulator& sim, const Vector3d& p_obs_W, float* out) const override;
   BaselineMission Baseline(const Simulator& sim) const override;
   Vector3d arena_center_W() const override { return waypoints_[current_]; }
   std::optional<LowestStart> lowest_start() const override {
