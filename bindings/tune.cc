@@ -83,6 +83,7 @@ EvalRecord RecordFrom(const py::dict& d) {
   r.result.failures = d["failures"].cast<int>();
   r.feasible = d["feasible"].cast<bool>();
   r.wall_time = d["wall_time"].cast<double>();
+  if (d.contains("where")) r.where = d["where"].cast<std::string>();
   return r;
 }
 

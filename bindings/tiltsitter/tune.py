@@ -18,12 +18,11 @@ import csv
 import io
 import json
 import math
-import re
 import sys
 import time
 from pathlib import Path
 
-from ._core import METRIC_NAMES, ConfigError, Tuner, load_sweep, write_file_atomic
+from ._core import METRIC_NAMES, Tuner, load_sweep, write_file_atomic
 
 # Version of the objective's cost (failure cost, means, constraints; optim/src/objective.cc),
 # recorded in baseline.json: a resume refuses evaluations costed by another one. 2: failures
@@ -89,7 +88,7 @@ def read_history(sweep, path):
             raise ValueError(f"{path}:{line}: {len(row)} columns, expected {len(cols)}")
         try:
             vals = iter(row)
-            r = {"start": int(next(vals)), "eval": int(next(vals)), "line": line}
+            r = {"start": int(next(vals)), "eval": int(next(vals)), "where": f"{path}:{line}"}
             r["x"] = [float(next(vals)) for _ in range(n_par)]
             r["cost"] = float(next(vals))
             r["feasible"] = bool(int(next(vals)))
@@ -389,18 +388,9 @@ def cmd_tune(args):
             write_file_atomic(str(hist_path), history_text(sweep, records))
             progress.update(r)
 
-        try:
-            result = tuner.run(history, on_eval)
-        except ConfigError as e:  # a replayed point that differs: name the line of history.csv
-            m = re.match(r"history: start (\d+)(?:, evaluation (\d+))?", str(e))
-            if not m:
-                raise
-            rows = [r for r in history if r["start"] == int(m[1]) and (m[2] is None or r["eval"] == int(m[2]))]
-            if not rows:
-                raise
-            # The last row of that start / evaluation: a duplicate is the later copy.
-            line = rows[-1]["line"] if m[2] is not None else rows[0]["line"]
-            raise ConfigError(f"{hist_path}:{line}: " + str(e)[len("history: "):]) from None
+        # A recorded row the run refuses (a point that differs, a duplicate, an unknown start) is
+        # named by its file and line ("where", from read_history).
+        result = tuner.run(history, on_eval)
         progress.done()
         best_x = result["best_x"]
         # The tuning result first: a held-out comparison that fails loses nothing of it.

@@ -317,6 +317,9 @@ std::vector<double> Tuner::StartPoint(int s) const {
 
 namespace {
 
+// The prefix of an error about a recorded evaluation: where it was read from, else "history".
+std::string HistoryWhere(const EvalRecord& r) { return (r.where.empty() ? std::string("history") : r.where) + ": "; }
+
 struct RunData {
   Tuner* tuner;
   int start;
@@ -350,7 +353,7 @@ const Evaluation& EvaluateAt(RunData& d, const double* u) {
                  ", now " + ShortestDecimal(x[i]);
           break;
         }
-      std::string msg = "history: start " + std::to_string(rec.start) + ", evaluation " + std::to_string(rec.eval) +
+      std::string msg = HistoryWhere(*it->second) + "start " + std::to_string(rec.start) + ", evaluation " + std::to_string(rec.eval) +
                         " was recorded at a different point" + diff +
                         " (the sweep or the code changed); run without --resume in a new directory";
       throw ConfigError(msg);
@@ -405,14 +408,14 @@ TuneResult Tuner::Run(const std::vector<EvalRecord>& history, const std::functio
   std::map<std::pair<int, int>, const EvalRecord*> recorded;
   for (const auto& r : history) {
     if (r.start < 0 || r.start >= spec_.starts)
-      throw ConfigError("history: start " + std::to_string(r.start) + " is not a start of this sweep (starts = " +
+      throw ConfigError(HistoryWhere(r) + "start " + std::to_string(r.start) + " is not a start of this sweep (starts = " +
                         std::to_string(spec_.starts) + ")");
     if (static_cast<int>(r.x.size()) != spec_.space.size())
-      throw ConfigError("history: start " + std::to_string(r.start) + ", evaluation " + std::to_string(r.eval) +
+      throw ConfigError(HistoryWhere(r) + "start " + std::to_string(r.start) + ", evaluation " + std::to_string(r.eval) +
                         " has " + std::to_string(r.x.size()) + " parameters, the sweep " +
                         std::to_string(spec_.space.size()));
     if (!recorded.emplace(std::make_pair(r.start, r.eval), &r).second)
-      throw ConfigError("history: start " + std::to_string(r.start) + ", evaluation " + std::to_string(r.eval) +
+      throw ConfigError(HistoryWhere(r) + "start " + std::to_string(r.start) + ", evaluation " + std::to_string(r.eval) +
                         " is recorded twice");
   }
   const int n = spec_.space.size();

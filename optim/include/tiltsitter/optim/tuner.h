@@ -62,6 +62,7 @@ struct EvalRecord {
   bool feasible = true;          // every constraint <= 0
   double wall_time = 0.0;        // s
   bool replayed = false;         // taken from the history, not flown
+  std::string where;             // where a recorded one was read (file:line) for its errors; "" when new
 };
 
 struct TuneResult {
