@@ -1062,42 +1062,20 @@ class Importer {
 // from the file.
 void Importer::ValidateImported() const {
   SimConfig check = res_.config;
-  try {
-    Validate(check, d_.origin);
-  } catch (const ConfigError& e) {
-    std::string msg = d_.origin + ": the imported values violate a parameter rule:";
-    const std::string lead = d_.origin + ": ";
-    std::stringstream lines(e.what());
-    for (std::string line; std::getline(lines, line);) {
-      const std::string body = line.rfind(lead, 0) == 0 ? line.substr(lead.size()) : line;
-      // "path = value: rule" (a field) or "[section] key, key: rule" (a rule between fields, keys relative to
-      // their section; no "[...]" at the top level).
-      std::string rest = body, section;
-      if (!rest.empty() && rest[0] == '[') {
-        const size_t close = rest.find("] ");
-        if (close != std::string::npos) {
-          section = rest.substr(1, close - 1);
-          rest = rest.substr(close + 2);
-        }
-      }
-      const size_t eq = rest.find(" = "), colon = rest.find(": ");
-      const std::string keys = rest.substr(0, std::min(eq, colon));
-      // A key names an imported path when it is the path or its last components.
-      auto names = [](const std::string& path, const std::string& key) {
-        return !key.empty() && (path == key || (path.size() > key.size() && path[path.size() - key.size() - 1] == '.' &&
-                                                path.compare(path.size() - key.size(), key.size(), key) == 0));
-      };
-      std::set<std::string> defines;
-      std::stringstream ks(keys);
-      for (std::string key; std::getline(ks, key, ',');) {
-        const std::string k = Trim(key);
-        for (const auto& [path, from] : source_)
-          if (names(path, k) || (!section.empty() && names(path, section + "." + k))) defines.insert(from.begin(), from.end());
-      }
-      msg += "\n" + Attributed(body, defines);
-    }
-    throw ConfigError(msg);
+  const std::vector<Violation> violations = Violations(check, d_.origin);
+  if (violations.empty()) return;
+  std::string msg = d_.origin + ": the imported values violate a parameter rule:";
+  const std::string lead = d_.origin + ": ";
+  for (const Violation& v : violations) {
+    const std::string body = v.message.rfind(lead, 0) == 0 ? v.message.substr(lead.size()) : v.message;
+    // The defines behind the keys the range or rule names.
+    std::set<std::string> defines;
+    for (const auto& key : v.keys)
+      for (const auto& [path, from] : source_)
+        if (key.Names(path)) defines.insert(from.begin(), from.end());
+    msg += "\n" + Attributed(body, defines);
   }
+  throw ConfigError(msg);
 }
 
 // The export of the imported values must import again: a value the exporter
@@ -1390,6 +1368,19 @@ ImportResult Importer::Run() {
   if (auto f = Get("PERIODIC_FREQUENCY", 1, true)) {
     c.indi.rate = Positive("PERIODIC_FREQUENCY", (*f)[0]);
     Imported("PERIODIC_FREQUENCY", {"controller.indi.rate"});
+    // The controller runs every whole number of physics steps: a frequency that is no whole
+    // fraction of the base's physics rate (512 Hz on 1 ms) takes the physics step with it.
+    double& dt = res_.config.sim.physics_dt;
+    const double steps = 1.0 / (c.indi.rate * dt);
+    if (std::isfinite(steps) && std::abs(steps - std::round(steps)) > 1e-9 * steps) {
+      const double k = std::max(1.0, std::round(steps));
+      const double old_dt = dt;
+      dt = 1.0 / (c.indi.rate * k);
+      Imported("PERIODIC_FREQUENCY", {"sim.physics_dt"});
+      Note("PERIODIC_FREQUENCY " + ShortestDecimal(c.indi.rate) + ": sim.physics_dt set to " + ShortestDecimal(dt) +
+           " s (" + ShortestDecimal(k) + " physics steps per control step; the base's " + ShortestDecimal(old_dt) +
+           " s gives " + ShortestDecimal(steps) + ")");
+    }
   }
   auto& ip = c.indi;
   Set(I + "REF_ERR_P", ip.ref_err_p, "controller.indi.ref_err_p");

@@ -102,7 +102,10 @@ SweepSpec LoadSweep(const std::string& text, const std::string& origin) {
       else s.ftol_rel = dv;
     }
     if (r.Real(*sw, P, "failure_penalty", dv)) {
-      if (!(dv > 1)) r.Error(sw->get("failure_penalty"), "sweep.failure_penalty", " = " + Num(dv) + ": must be > 1");
+      // Bounded above so a failed flight's cost, P (2 - progress / 2) x the scenario weights, stays
+      // finite (1e308 recorded inf in history.csv, which no resume reads).
+      if (!(dv > 1 && dv <= 1e6))
+        r.Error(sw->get("failure_penalty"), "sweep.failure_penalty", " = " + Num(dv) + ": must be in (1, 1e6]");
       else s.failure_penalty = dv;
     }
     r.Seeds(*sw, P, "tuning_seeds", s.tuning_seeds);

@@ -197,6 +197,35 @@ TEST(Params, ViolationsNameTheirKeysAsFullPaths) {
   EXPECT_TRUE(Violations(ok, "x.toml").empty());
 }
 
+// A [wind] table that names a preset starts from its values (it used to be informative only:
+// `preset = "paper_outdoor"` alone flew in calm air); the keys it gives override them.
+TEST(Params, AWindPresetInAFileLoadsItsValues) {
+  SimConfig c;
+  LoadToml("[wind]\npreset = \"paper_outdoor\"\n", "w.toml", c);
+  const WindParams outdoor = WindPreset("paper_outdoor");
+  EXPECT_EQ(c.wind.mean_speed, outdoor.mean_speed);
+  EXPECT_EQ(c.wind.turbulence_sigma_u, outdoor.turbulence_sigma_u);
+  EXPECT_EQ(c.wind.gust_amplitude, outdoor.gust_amplitude);
+  EXPECT_EQ(c.wind.from_direction, outdoor.from_direction);
+  SimConfig d;
+  LoadToml("[wind]\nmean_speed = 5.0\npreset = \"north_4\"\n", "w.toml", d);
+  EXPECT_EQ(d.wind.mean_speed, 5.0);  // given: overrides the preset's 4
+  EXPECT_EQ(d.wind.turbulence_sigma_u, WindPreset("north_4").turbulence_sigma_u);
+  EXPECT_EQ(d.wind.roughness_length, WindPreset("north_4").roughness_length);
+  // Written out and read back: the same values.
+  SimConfig e;
+  LoadToml(ToToml(d), "again.toml", e);
+  EXPECT_EQ(ToToml(e), ToToml(d));
+  // "custom" and no preset key keep what is there.
+  SimConfig f;
+  f.wind = WindPreset("north_4");
+  LoadToml("[wind]\npreset = \"custom\"\n", "w.toml", f);
+  EXPECT_EQ(f.wind.mean_speed, 4.0);
+  LoadToml("[wind]\ngust_amplitude = 0.5\n", "w.toml", f);
+  EXPECT_EQ(f.wind.mean_speed, 4.0);
+  EXPECT_EQ(f.wind.gust_amplitude, 0.5);
+}
+
 TEST(Params, WindEstimatorNoisesAreBoundedAndTheOldGainIsGone) {
   // Bounded so the estimator's covariance (squares of these) stays finite.
   std::string e = LoadError("[controller.guidance]\nwind_prior_sigma = 500\n");

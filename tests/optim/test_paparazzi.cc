@@ -72,7 +72,7 @@ SimConfig TunedConfig() {
   p.indi.max_rate_r = 80 * kDegToRad;
   p.indi.wv = {20, 15, 0.2, 2};
   p.indi.wu_thrust = 0.002;
-  p.indi.rate = 400;
+  p.indi.rate = 250;  // a whole fraction of the 1 kHz physics step
   p.model.mass = 0.5;
   p.model.iyy = 0.0035;
   p.model.servo_tau = 0.004;
@@ -154,6 +154,37 @@ TEST(Paparazzi, ImportedThrustCurveSetsTheControllersThrustLimit) {
   bool noted = false;
   for (const auto& n : got.notes) noted = noted || n.find("controller.model.max_thrust = 5.7934") != std::string::npos;
   EXPECT_TRUE(noted);
+}
+
+// The controller runs every whole number of physics steps: an airframe at 512 Hz (a common
+// PERIODIC_FREQUENCY) on the base's 1 ms step takes a physics step of 1/1024 s with it, noted;
+// a config that pairs them otherwise is refused naming both keys.
+TEST(Paparazzi, AControlRateOffThePhysicsStepTakesTheStepWithIt) {
+  SimConfig at512;
+  at512.controller.indi.rate = 512;
+  at512.sim.physics_dt = 1.0 / 1024;
+  const auto got = ImportAirframe(ExportAirframeXml(at512), "x.xml", SimConfig{});
+  EXPECT_EQ(got.config.controller.indi.rate, 512.0);
+  EXPECT_EQ(got.config.sim.physics_dt, 1.0 / 1024);
+  bool noted = false;
+  for (const auto& n : got.notes)
+    noted = noted || (n.find("PERIODIC_FREQUENCY 512: sim.physics_dt set to 0.0009765625 s") != std::string::npos &&
+                      n.find("1.953125") != std::string::npos);
+  EXPECT_TRUE(noted);
+  EXPECT_NE(std::find(got.imported.begin(), got.imported.end(), "sim.physics_dt"), got.imported.end());
+  // At 500 Hz the base's step stays.
+  const auto same = ImportAirframe(ExportAirframeXml(SimConfig{}), "x.xml", SimConfig{});
+  EXPECT_EQ(same.config.sim.physics_dt, SimConfig{}.sim.physics_dt);
+  SimConfig off;
+  off.controller.indi.rate = 512;
+  try {
+    Validate(off, "off.toml");
+    ADD_FAILURE() << "512 Hz on a 1 ms step accepted";
+  } catch (const ConfigError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("controller.indi.rate, sim.physics_dt"), std::string::npos) << m;
+    EXPECT_NE(m.find("rate = 512 Hz and physics_dt = 0.001 s give 1.953125 physics steps"), std::string::npos) << m;
+  }
 }
 
 // Values the import computes (the servo range from MAPPING, time constants from ACT_FREQ,

@@ -78,6 +78,12 @@ TEST(Sweep, BadFilesNameKeyValueAndRule) {
   ExpectSweepError(Replace(SmallSweep(), "lower = 0.3", "lower = -0.3"), {"params.theta.lower", "-0.3", "> 0 for scale = \"log\""});
   ExpectSweepError(Replace(SmallSweep(), "maxeval = 5", "maxeval = 0"), {"sweep.maxeval", "0", "integer in [1"});
   ExpectSweepError(SmallSweep() + "bogus = 1\n", {"bogus", "unknown key"});
+  // A failed flight's cost P (2 - progress / 2) must stay finite: P is bounded.
+  ExpectSweepError(Replace(SmallSweep(), "maxeval = 5\n", "maxeval = 5\nfailure_penalty = 1e308\n"),
+                   {"sweep.failure_penalty", "1e+308", "must be in (1, 1e6]"});
+  ExpectSweepError(Replace(SmallSweep(), "maxeval = 5\n", "maxeval = 5\nfailure_penalty = 1\n"),
+                   {"sweep.failure_penalty", "must be in (1, 1e6]"});
+  EXPECT_NO_THROW(LoadSweep(Replace(SmallSweep(), "maxeval = 5\n", "maxeval = 5\nfailure_penalty = 1e6\n"), "ok.toml"));
   // Constraints need an algorithm that takes them.
   ExpectSweepError(SmallSweep() + "[constraints.sat]\nmetric = \"saturation_any\"\nmax = 0.02\n",
                    {"constraints", "LN_BOBYQA", "takes no constraints"});

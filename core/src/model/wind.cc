@@ -56,8 +56,13 @@ void Cholesky2(double p11, double p12, double p22, double& l11, double& l21, dou
 
 void WindParams::Visit(ParamVisitor& v) {
   v.BeginSection("wind", "mean wind + Dryden turbulence (MIL-F-8785C low altitude) + 1-cosine gusts");
-  v.Choice(Spec("preset", "-", "convention", "preset these values came from (informative)"), preset,
-           {"calm", "paper_outdoor", "north_4", "fan", "custom"});
+  const std::string before = preset;
+  v.Choice(Spec("preset", "-", "convention",
+                "preset the section starts from (the keys given override its values; custom: none)"),
+           preset, {"calm", "paper_outdoor", "north_4", "fan", "custom"});
+  // A file that names another preset starts from that preset's values (only a loader changes
+  // the field here); the keys it gives after it override them.
+  if (preset != before && preset != "custom") *this = WindPreset(preset);
   v.Real(Spec("mean_speed", "m/s", "paper", "horizontal mean wind speed at altitude_ref", Range::NonNegative()),
          mean_speed);
   v.Real(DegSpec("from_direction_deg", "convention",

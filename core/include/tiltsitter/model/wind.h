@@ -32,7 +32,7 @@
 namespace tiltsitter {
 
 struct WindParams {
-  std::string preset = "calm";       // name of the preset these values came from (informative): calm|paper_outdoor|north_4|custom
+  std::string preset = "calm";       // preset the values start from (a file naming one loads its values first): calm|paper_outdoor|north_4|fan|custom
   double mean_speed = 0;             // m/s, horizontal mean wind speed
   double from_direction = 0;         // rad (file key from_direction_deg), meteorological: direction the wind blows FROM, 0 = north, pi/2 = east
   double turbulence_sigma_u = 0;     // m/s, longitudinal Dryden intensity (0 = no turbulence)
