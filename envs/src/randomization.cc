@@ -24,7 +24,8 @@ void RandomizationParams::Visit(ParamVisitor& v) {
   v.Real(DegSpec("wind_direction_deg", "convention", "spread of the mean wind direction", Range::Closed(0, 180)),
          wind_direction);
   v.Rule(wind_intensity_min <= wind_intensity_max, "wind_intensity_min, wind_intensity_max",
-         "min must not exceed max");
+         "min must not exceed max" +
+             RuleValues({{"wind_intensity_min", wind_intensity_min}, {"wind_intensity_max", wind_intensity_max}}));
 }
 
 void ValidateRandomization(RandomizationParams& p) {

@@ -63,8 +63,11 @@ void HoverParams::Visit(ParamVisitor& v) {
   v.Real(Spec("w_vel", "1/(m/s)", "convention", "weight on the speed", NonNeg()), w_vel);
   v.Real(Spec("w_tilt", "-", "convention", "weight on 1 - cos(tilt)", NonNeg()), w_tilt);
   v.Real(Spec("success_radius", "m", "convention", "position error counted as success", Pos()), success_radius);
-  v.Rule(reset_radius < common.arena_radius, "reset_radius, arena_radius", "must start inside the arena");
-  v.Rule(reset_distance < common.arena_radius, "reset_distance, arena_radius", "must start inside the arena");
+  v.Rule(reset_radius < common.arena_radius, "reset_radius, arena_radius",
+         "must start inside the arena" + RuleValues({{"reset_radius", reset_radius}, {"arena_radius", common.arena_radius}}));
+  v.Rule(reset_distance < common.arena_radius, "reset_distance, arena_radius",
+         "must start inside the arena" +
+             RuleValues({{"reset_distance", reset_distance}, {"arena_radius", common.arena_radius}}));
 }
 
 InitialCondition HoverTask::Reset(Rng& rng, const Airframe& airframe) {
@@ -118,7 +121,8 @@ void PivotTakeoffParams::Visit(ParamVisitor& v) {
   v.Real(Spec("w_tilt", "-", "convention", "weight on 1 - cos(tilt)", NonNeg()), w_tilt);
   v.Real(Spec("success_radius", "m", "convention", "hover within this of the target is success", Pos()),
          success_radius);
-  v.Rule(altitude < common.arena_radius, "altitude, arena_radius", "the start must lie inside the arena");
+  v.Rule(altitude < common.arena_radius, "altitude, arena_radius",
+         "the start must lie inside the arena" + RuleValues({{"altitude", altitude}, {"arena_radius", common.arena_radius}}));
 }
 
 InitialCondition PivotTakeoffTask::Reset(Rng& rng, const Airframe& airframe) {
@@ -167,8 +171,10 @@ void TransitionParams::Visit(ParamVisitor& v) {
   v.Real(Spec("w_alt", "1/m", "convention", "weight on the height error", NonNeg()), w_alt);
   v.Real(Spec("w_tilt", "-", "convention", "weight on 1 - cos(tilt), back phase", NonNeg()), w_tilt);
   v.Real(Spec("max_alt_error", "m", "convention", "height error that terminates", Pos()), max_alt_error);
-  v.Rule(airspeed_min <= airspeed_max, "airspeed_min, airspeed_max", "min must not exceed max");
-  v.Rule(max_alt_error < altitude, "max_alt_error, altitude", "must not allow flying into the ground");
+  v.Rule(airspeed_min <= airspeed_max, "airspeed_min, airspeed_max",
+         "min must not exceed max" + RuleValues({{"airspeed_min", airspeed_min}, {"airspeed_max", airspeed_max}}));
+  v.Rule(max_alt_error < altitude, "max_alt_error, altitude",
+         "must not allow flying into the ground" + RuleValues({{"max_alt_error", max_alt_error}, {"altitude", altitude}}));
 }
 
 InitialCondition TransitionTask::Reset(Rng& rng, const Airframe& airframe) {
@@ -251,10 +257,13 @@ void WaypointsParams::Visit(ParamVisitor& v) {
   v.Real(Spec("accept_radius", "m", "convention", "a waypoint is reached inside this", Pos()), accept_radius);
   v.Real(Spec("w_progress", "1/m", "convention", "reward per metre of approach", NonNeg()), w_progress);
   v.Real(Spec("reach_bonus", "-", "convention", "reward per waypoint reached", NonNeg()), reach_bonus);
-  v.Rule(leg_min <= leg_max, "leg_min, leg_max", "min must not exceed max");
-  v.Rule(altitude_min <= altitude_max, "altitude_min, altitude_max", "min must not exceed max");
-  v.Rule(leg_max + (altitude_max - altitude_min) < common.arena_radius, "leg_max, arena_radius",
-         "every leg must fit in the arena around its waypoint");
+  v.Rule(leg_min <= leg_max, "leg_min, leg_max", "min must not exceed max" + RuleValues({{"leg_min", leg_min}, {"leg_max", leg_max}}));
+  v.Rule(altitude_min <= altitude_max, "altitude_min, altitude_max",
+         "min must not exceed max" + RuleValues({{"altitude_min", altitude_min}, {"altitude_max", altitude_max}}));
+  v.Rule(leg_max + (altitude_max - altitude_min) < common.arena_radius, "leg_max, altitude_min, altitude_max, arena_radius",
+         "every leg must fit in the arena around its waypoint (leg_max + altitude_max - altitude_min < arena_radius)" +
+             RuleValues({{"leg_max", leg_max}, {"altitude_min", altitude_min}, {"altitude_max", altitude_max},
+                         {"arena_radius", common.arena_radius}}));
 }
 
 InitialCondition WaypointsTask::Reset(Rng& rng, const Airframe& airframe) {
@@ -335,9 +344,11 @@ void PivotLandingParams::Visit(ParamVisitor& v) {
          landed_speed);
   v.Real(Spec("landed_rate", "rad/s", "convention", "rate norm below which a rest counts as landed", Pos()),
          landed_rate);
-  v.Rule(height_min <= height_max, "height_min, height_max", "min must not exceed max");
-  v.Rule(height_max + reset_offset < common.arena_radius, "height_max, arena_radius",
-         "the start must lie inside the arena");
+  v.Rule(height_min <= height_max, "height_min, height_max",
+         "min must not exceed max" + RuleValues({{"height_min", height_min}, {"height_max", height_max}}));
+  v.Rule(height_max + reset_offset < common.arena_radius, "height_max, reset_offset, arena_radius",
+         "the start must lie inside the arena (height_max + reset_offset < arena_radius)" +
+             RuleValues({{"height_max", height_max}, {"reset_offset", reset_offset}, {"arena_radius", common.arena_radius}}));
 }
 
 InitialCondition PivotLandingTask::Reset(Rng& rng, const Airframe& airframe) {

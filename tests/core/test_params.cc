@@ -226,6 +226,20 @@ TEST(Params, AWindPresetInAFileLoadsItsValues) {
   EXPECT_EQ(f.wind.gust_amplitude, 0.5);
 }
 
+// A rule between fields names the values it compared, in file units (degrees for _deg keys).
+TEST(Params, RuleErrorsGiveTheirValues) {
+  std::string e = LoadError("[sensors.lidar]\nmin_range = 20.0\n");
+  EXPECT_NE(e.find("min_range must be < max_range (min_range = 20, max_range = "), std::string::npos) << e;
+  e = LoadError("[controller.schedule]\nfwd_start_deg = -40\n");
+  EXPECT_NE(e.find("fwd_start_deg < hover_end_deg (fwd_start_deg = -40, hover_end_deg = -45)"), std::string::npos) << e;
+  e = LoadError("[rotor]\nspin_left = 0\n");
+  EXPECT_NE(e.find("must be +1 or -1 (spin_left = 0)"), std::string::npos) << e;
+  e = LoadError("[mass]\nizz = 0.5\n");
+  EXPECT_NE(e.find("not a physical rigid body (ixx = 0.00952, iyy = 0.00206, izz = 0.5)"), std::string::npos) << e;
+  e = LoadError("[wing]\ntip_chord = 0.2\n");
+  EXPECT_NE(e.find("tip chord must be <= root chord (tip_chord = 0.2, root_chord = 0.16)"), std::string::npos) << e;
+}
+
 TEST(Params, WindEstimatorNoisesAreBoundedAndTheOldGainIsGone) {
   // Bounded so the estimator's covariance (squares of these) stays finite.
   std::string e = LoadError("[controller.guidance]\nwind_prior_sigma = 500\n");

@@ -193,7 +193,7 @@ TEST(PaparazziFuzzRegressions, RuleBetweenFieldsNamesBothDefines) {
   std::string xml = Edited("name=\"W_MIN\" value=\"0.001\"", "name=\"W_MIN\" value=\"2\"");
   const std::string msg = Import(xml);
   ExpectEveryLineNames(msg, "f.xml");
-  EXPECT_NE(msg.find("w_min, w_max: w_min <= w_max [defines WEIGHT_SCHEDULE_W_MAX at f.xml:" +
+  EXPECT_NE(msg.find("w_min, w_max: w_min <= w_max (w_min = 2, w_max = 1) [defines WEIGHT_SCHEDULE_W_MAX at f.xml:" +
                      std::to_string(LineOf(xml, "name=\"W_MAX\"")) + ", WEIGHT_SCHEDULE_W_MIN at f.xml:" +
                      std::to_string(LineOf(xml, "name=\"W_MIN\"")) + "]"),
             std::string::npos)

@@ -16,7 +16,8 @@ void ControlModelParams::Visit(ParamVisitor& v) {
               Range::Positive()), max_thrust);
   v.Real(Spec("min_thrust", "N", "estimate", "per-rotor lower thrust limit in flight",
               Range::NonNegative()), min_thrust);
-  v.Rule(min_thrust < max_thrust, "min_thrust, max_thrust", "min_thrust < max_thrust");
+  v.Rule(min_thrust < max_thrust, "min_thrust, max_thrust",
+         "min_thrust < max_thrust" + RuleValues({{"min_thrust", min_thrust}, {"max_thrust", max_thrust}}));
   v.Real(DegSpec("max_tilt_deg", "paper", "tilt command limit", Range{0, 90, true, false}), max_tilt);
   v.Real(DegSpec("max_elevon_deg", "paper", "elevon command limit", Range{0, 90, true, false}), max_elevon);
   v.Real(Spec("servo_tau", "s", "paper", "modelled servo time constant", Range::Positive()), servo_tau);
@@ -39,7 +40,8 @@ void ElevonEffParams::Visit(ParamVisitor& v) {
   v.Real(DegSpec("r_theta_end_deg", "paper", "pitch where r_theta reaches 1", Range::Closed(-180, 180)),
          r_theta_end);
   v.Rule(r_theta_end < r_theta_start, "r_theta_end_deg, r_theta_start_deg",
-         "r_theta_end_deg < r_theta_start_deg");
+         "r_theta_end_deg < r_theta_start_deg" +
+             RuleValues({{"r_theta_end_deg", r_theta_end}, {"r_theta_start_deg", r_theta_start}}));
   v.EndSection();
 }
 
@@ -58,7 +60,8 @@ void IndiParams::Visit(ParamVisitor& v) {
               "gyro/actuator Butterworth cutoff (the firmware's FILT_CUTOFF role; not exported)",
               Range::Positive()), filt_cutoff);
   v.Real(Spec("rate", "Hz", "airframe", "control loop rate (PERIODIC_FREQUENCY)", Range{1, 10000}), rate);
-  v.Rule(filt_cutoff < 0.5 * rate, "filt_cutoff, rate", "filt_cutoff < rate / 2 (Nyquist)");
+  v.Rule(filt_cutoff < 0.5 * rate, "filt_cutoff, rate",
+         "filt_cutoff < rate / 2 (Nyquist)" + RuleValues({{"filt_cutoff", filt_cutoff}, {"rate", rate}}));
   v.Real(Spec("gamma", "-", "paper", "WLS objective scale", Range::Positive()), gamma);
   v.Real(Spec("wv_p", "-", "paper", "WLS priority of roll", Range::Positive()), wv[0]);
   v.Real(Spec("wv_q", "-", "paper", "WLS priority of pitch", Range::Positive()), wv[1]);
@@ -94,12 +97,15 @@ void GuidanceParams::Visit(ParamVisitor& v) {
   v.Real(DegSpec("max_pitch_down_deg", "estimate", "most negative pitch setpoint", Range::Closed(-180, 0)),
          max_pitch_down);
   v.Rule(max_pitch_down < max_pitch_up, "max_pitch_down_deg, max_pitch_up_deg",
-         "max_pitch_down_deg < max_pitch_up_deg");
+         "max_pitch_down_deg < max_pitch_up_deg" +
+             RuleValues({{"max_pitch_down_deg", max_pitch_down}, {"max_pitch_up_deg", max_pitch_up}}));
   v.Real(Spec("min_spec_thrust", "m/s^2", "estimate", "lowest specific thrust setpoint", Range::NonNegative()),
          min_spec_thrust);
   v.Real(Spec("max_spec_thrust", "m/s^2", "estimate", "highest specific thrust setpoint", Range::Positive()),
          max_spec_thrust);
-  v.Rule(min_spec_thrust < max_spec_thrust, "min_spec_thrust, max_spec_thrust", "min_spec_thrust < max_spec_thrust");
+  v.Rule(min_spec_thrust < max_spec_thrust, "min_spec_thrust, max_spec_thrust",
+         "min_spec_thrust < max_spec_thrust" +
+             RuleValues({{"min_spec_thrust", min_spec_thrust}, {"max_spec_thrust", max_spec_thrust}}));
   v.Real(Spec("fwd_airspeed", "m/s", "estimate", "airspeed above which turns are coordinated", Range::Positive()),
          fwd_airspeed);
   v.Real(Spec("max_accel_h", "m/s^2", "estimate", "horizontal acceleration reference limit", Range::Positive()),

@@ -69,17 +69,19 @@ void ScheduleParams::Visit(ParamVisitor& v) {
                  Range::Closed(-180, 180)), hover_end);
   v.Real(DegSpec("fwd_start_deg", "paper", "cosine: pitch below which the forward weights hold",
                  Range::Closed(-180, 180)), fwd_start);
-  v.Rule(fwd_start < hover_end, "fwd_start_deg, hover_end_deg", "fwd_start_deg < hover_end_deg");
+  v.Rule(fwd_start < hover_end, "fwd_start_deg, hover_end_deg",
+         "fwd_start_deg < hover_end_deg" + RuleValues({{"fwd_start_deg", fwd_start}, {"hover_end_deg", hover_end}}));
   v.Real(Spec("w_min", "-", "paper", "cosine: lower weight bound", Range::Positive()), w_min);
   v.Real(Spec("w_max", "-", "paper", "cosine: upper weight bound", Range::Positive()), w_max);
-  v.Rule(w_min <= w_max, "w_min, w_max", "w_min <= w_max");
+  v.Rule(w_min <= w_max, "w_min, w_max", "w_min <= w_max" + RuleValues({{"w_min", w_min}, {"w_max", w_max}}));
   v.Real(DegSpec("table_min_deg", "convention", "first lookup-table breakpoint",
                  Range::Closed(-180, 180)), table_min);
   v.Real(DegSpec("table_max_deg", "convention", "last lookup-table breakpoint",
                  Range::Closed(-180, 180)), table_max);
   v.Real(DegSpec("table_step_deg", "convention", "breakpoint spacing", Range{0.1, 90}),
          table_step);
-  v.Rule(table_min < table_max, "table_min_deg, table_max_deg", "table_min_deg < table_max_deg");
+  v.Rule(table_min < table_max, "table_min_deg, table_max_deg",
+         "table_min_deg < table_max_deg" + RuleValues({{"table_min_deg", table_min}, {"table_max_deg", table_max}}));
   v.Real(Spec("smoothing", "-", "airframe", "first-order factor per update on the weights (WU_ALPHA)",
               Range{0, 1, true, false}), smoothing);
   v.EndSection();

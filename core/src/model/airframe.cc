@@ -25,7 +25,7 @@ void MassParams::Visit(ParamVisitor& v) {
   }
   v.Rule(ixx <= iyy + izz && iyy <= ixx + izz && izz <= ixx + iyy, "mass.ixx, mass.iyy, mass.izz",
          "principal moments violate the triangle inequality (each must be <= the sum of the other "
-         "two): not a physical rigid body");
+         "two): not a physical rigid body" + RuleValues({{"ixx", ixx}, {"iyy", iyy}, {"izz", izz}}));
   v.EndSection();
 }
 
@@ -55,11 +55,16 @@ void WingParams::Visit(ParamVisitor& v) {
               Range::Positive()), tail_skid_y);
   v.Real(Spec("collision_margin", "m", "convention", "Bullet collision margin (default 4 cm is too thick)",
               Range::Closed(0.0, 0.01)), collision_margin);
-  v.Rule(tip_chord <= root_chord, "wing.tip_chord, wing.root_chord", "tip chord must be <= root chord");
-  v.Rule(center_width < span, "wing.center_width, wing.span", "centre section must be narrower than the span");
+  v.Rule(tip_chord <= root_chord, "wing.tip_chord, wing.root_chord",
+         "tip chord must be <= root chord" + RuleValues({{"tip_chord", tip_chord}, {"root_chord", root_chord}}));
+  v.Rule(center_width < span, "wing.center_width, wing.span",
+         "centre section must be narrower than the span" + RuleValues({{"center_width", center_width}, {"span", span}}));
   v.Rule(elevon_y_inner < elevon_y_outer && elevon_y_outer <= 0.5 * span + 1e-12,
-         "wing.elevon_y_inner, wing.elevon_y_outer", "need inner < outer <= span/2");
-  v.Rule(ac_from_le < root_chord, "wing.ac_from_le", "aerodynamic centre must lie on the chord");
+         "wing.elevon_y_inner, wing.elevon_y_outer, wing.span",
+         "need inner < outer <= span/2" +
+             RuleValues({{"elevon_y_inner", elevon_y_inner}, {"elevon_y_outer", elevon_y_outer}, {"span", span}}));
+  v.Rule(ac_from_le < root_chord, "wing.ac_from_le, wing.root_chord",
+         "aerodynamic centre must lie on the chord" + RuleValues({{"ac_from_le", ac_from_le}, {"root_chord", root_chord}}));
   {
     // The strips' quarter-chords put the centre a quarter of the mean aerodynamic chord behind
     // the (straight) leading edge. A value set other than the paper's must be the planform's
@@ -73,7 +78,8 @@ void WingParams::Visit(ParamVisitor& v) {
                  "center_width, root_chord and tip_chord), within 0.5 mm: the force model takes the centre "
                  "from the planform, so move it with the chords");
   }
-  v.Rule(tail_skid_y <= 0.5 * span, "wing.tail_skid_y", "tail contacts must lie within the span");
+  v.Rule(tail_skid_y <= 0.5 * span, "wing.tail_skid_y, wing.span",
+         "tail contacts must lie within the span" + RuleValues({{"tail_skid_y", tail_skid_y}, {"span", span}}));
   v.EndSection();
 }
 
@@ -124,8 +130,9 @@ void RotorParams::Visit(ParamVisitor& v) {
               Range::Positive()), thrust_gain);
   v.Integer(Spec("spin_left", "-", "estimate", "+1: left rotor spins positive about its thrust axis",
                  Range::Closed(-1, 1)), spin_left);
-  v.Rule(spin_left != 0, "rotor.spin_left", "must be +1 or -1");
-  v.Rule(max_thrust() > 0, "rotor.k1, rotor.k2, rotor.k3", "full-throttle thrust must be > 0");
+  v.Rule(spin_left != 0, "rotor.spin_left", "must be +1 or -1" + RuleValues({{"spin_left", spin_left}}));
+  v.Rule(max_thrust() > 0, "rotor.k1, rotor.k2, rotor.k3, rotor.pprz_max",
+         "full-throttle thrust must be > 0" + RuleValues({{"thrust at pprz_max", max_thrust()}}));
   v.EndSection();
 }
 
@@ -143,7 +150,7 @@ void ActuatorParams::Visit(ParamVisitor& v) {
 }
 
 void AeroParams::Visit(ParamVisitor& v) {
-  v.BeginSection("aero", "Strip theory and propwash; 'fit' values come from tiltsitter calibrate-model");
+  v.BeginSection("aero", "Strip theory and propwash; 'fit' values come from tiltsitter calibrate");
   v.Real(Spec("air_density", "kg/m^3", "convention", "ISA sea level", Range::Positive()), air_density);
   v.Real(Spec("cd0", "-", "estimate", "zero-lift section drag at low Reynolds number", Range::NonNegative()), cd0);
   v.Real(Spec("cd_max", "-", "paper", "flat-plate drag at 90 deg for this aspect ratio", Range::Positive()), cd_max);
@@ -177,9 +184,11 @@ void Airframe::Visit(ParamVisitor& v) {
   rotor.Visit(v);
   actuators.Visit(v);
   aero.Visit(v);
-  v.Rule(rotor.arm_y + 0.5 * rotor.diameter <= 0.5 * wing.span + 0.05, "rotor.arm_y, rotor.diameter",
-         "rotor disk must not extend more than 5 cm beyond the wing tip");
-  v.Rule(mass.cg_from_le < wing.root_chord, "mass.cg_from_le", "CG must lie on the root chord");
+  v.Rule(rotor.arm_y + 0.5 * rotor.diameter <= 0.5 * wing.span + 0.05, "rotor.arm_y, rotor.diameter, wing.span",
+         "rotor disk must not extend more than 5 cm beyond the wing tip" +
+             RuleValues({{"arm_y", rotor.arm_y}, {"diameter", rotor.diameter}, {"span", wing.span}}));
+  v.Rule(mass.cg_from_le < wing.root_chord, "mass.cg_from_le, wing.root_chord",
+         "CG must lie on the root chord" + RuleValues({{"cg_from_le", mass.cg_from_le}, {"root_chord", wing.root_chord}}));
 }
 
 double TrimThrustPerRotor(const Airframe& a) {

@@ -15,6 +15,8 @@
 
 #include <unistd.h>
 
+#include "tiltsitter/math/rotation.h"
+
 namespace tiltsitter {
 
 namespace {
@@ -576,6 +578,15 @@ std::optional<double> ShortestDecimalWhere(double v, const std::function<bool(do
     if (accept(d)) return d;
   }
   return std::nullopt;
+}
+
+std::string RuleValues(std::initializer_list<std::pair<std::string_view, double>> values) {
+  std::string out;
+  for (const auto& [key, v] : values) {
+    const bool deg = key.size() > 4 && key.substr(key.size() - 4) == "_deg";
+    out += (out.empty() ? " (" : ", ") + std::string(key) + " = " + ShortestDecimal(deg ? FileValue(v, kDegToRad) : v);
+  }
+  return out.empty() ? out : out + ")";
 }
 
 double FileValue(double stored, double scale) {

@@ -44,7 +44,9 @@ bool InRange(const FieldSpec& s, double v) {
 
 FieldSpec DegSpec(std::string_view key, std::string_view source, std::string_view doc,
                   Range deg_range) {
-  FieldSpec s = Spec(key, "deg", source, doc, deg_range);
+  // A rate (a key ending in rate_deg or a rate limit max_rate_*_deg) is in deg/s in the file.
+  const bool rate = key.find("rate") != std::string_view::npos;
+  FieldSpec s = Spec(key, rate ? "deg/s" : "deg", source, doc, deg_range);
   s.scale = kDegToRad;
   return s;
 }

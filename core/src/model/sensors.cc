@@ -125,7 +125,7 @@ void GpsParams::Visit(ParamVisitor& v) {
          vel_sigma_v);
   // Fixes in flight: at most floor(latency * rate) + 1, plus one taken in the same step.
   v.Rule(latency * rate <= kGpsMaxPendingFixes - 2, "latency, rate",
-         "latency * rate must be <= 14 (pending-fix buffer)");
+         "latency * rate must be <= 14 (pending-fix buffer)" + RuleValues({{"latency", latency}, {"rate", rate}}));
   v.EndSection();
 }
 
@@ -152,7 +152,8 @@ void LidarParams::Visit(ParamVisitor& v) {
          max_tilt);
   v.Real(Spec("offset_z", "m", "airframe", "mount position along z_B from the CG (tail, L2)"),
          offset_z);
-  v.Rule(min_range < max_range, "min_range, max_range", "min_range must be < max_range");
+  v.Rule(min_range < max_range, "min_range, max_range",
+         "min_range must be < max_range" + RuleValues({{"min_range", min_range}, {"max_range", max_range}}));
   v.EndSection();
 }
 

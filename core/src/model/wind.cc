@@ -89,7 +89,8 @@ void WindParams::Visit(ParamVisitor& v) {
               Range::Positive()),
          gust_mean_interval);
   v.Rule(gust_mean_interval > gust_duration, "gust_mean_interval, gust_duration",
-         "gust_mean_interval must be > gust_duration (gusts never overlap)");
+         "gust_mean_interval must be > gust_duration (gusts never overlap)" +
+             RuleValues({{"gust_mean_interval", gust_mean_interval}, {"gust_duration", gust_duration}}));
   v.EndSection();
 }
 

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace tiltsitter {
@@ -48,6 +49,9 @@ struct Range {
 std::string RuleText(const FieldSpec& spec);
 // Shortest decimal that reads back to v (for messages that quote a value).
 std::string ShortestDecimal(double v);
+// The values a rule links, for its message: " (key = value, key = value)", in file units (a key
+// ending in _deg takes its value in rad and shows degrees).
+std::string RuleValues(std::initializer_list<std::pair<std::string_view, double>> values);
 // True when the (file-unit) value satisfies the spec's range.
 bool InRange(const FieldSpec& spec, double file_value);
 
