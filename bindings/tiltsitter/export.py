@@ -3,6 +3,7 @@
 The conversions (actuator order, PPRZ units, G1 scaling, pivot gains, the
 weight-schedule table) are in C++ (optim/src/paparazzi.cc); see docs/paparazzi.md.
 """
+import os
 import re
 import sys
 from pathlib import Path
@@ -40,6 +41,23 @@ def _check_output(path):
     return out
 
 
+def _refuse_overwriting_an_input(out, inputs):
+    """Raises ValueError when the output file `out` is one of the input files (the same file
+    after symbolic links, or a hard link to it): writing it would replace what is read.
+    `inputs`: (what, path) pairs, path None for an input not given."""
+    for what, path in inputs:
+        if path is None or not Path(path).is_file():
+            continue
+        try:
+            same = os.path.samefile(out, path)
+        except OSError:  # the output does not exist (yet): it is no input
+            same = False
+        if same:
+            via = "" if str(out) == str(path) else " (the same file)"
+            raise ValueError(f"-o = {str(out)!r}: is the input {what} {str(path)!r}{via}; writing it would "
+                             "replace the input: write to another file")
+
+
 def _exported(params, export, *args):
     """`export(*args)`; an error about the parameters names their file (the
     exporter's own checks speak of "<export>")."""
@@ -62,6 +80,9 @@ def cmd_export(args):
     if args.airframe and args.format != "paparazzi":
         raise ValueError(f"--airframe: only with --format paparazzi (got --format {args.format})")
     out = _check_output(args.output)
+    # The merge's airframe may be its own output (`--airframe X -o X` edits X in place); the
+    # parameter file may not.
+    _refuse_overwriting_an_input(out, [("PARAMS" if args.params_pos else "--params", params)])
     cfg = load_config(params)
     if args.format == "c-header":
         text = _exported(params, export_c_header, cfg)
@@ -90,6 +111,7 @@ def cmd_export(args):
 def cmd_import_airframe(args):
     xml = _read_text(args.airframe, "AIRFRAME")
     out = _check_output(args.output)
+    _refuse_overwriting_an_input(out, [("AIRFRAME", args.airframe), ("--params", args.params)])
     base = load_config(args.params)
     cfg, notes, imported = import_airframe(xml, str(args.airframe), base)
     header = [f"# Parameters imported from the Paparazzi airframe {args.airframe} by tiltsitter import-airframe.",

@@ -323,3 +323,38 @@ def test_export_onto_a_symbolic_link_writes_the_file_it_names(tmp_path):
     nowhere.symlink_to(tmp_path / "missing_dir" / "x.xml")
     r = run("export", "-o", str(nowhere))
     assert r.returncode != 0 and "symbolic link points" in r.stderr and "missing_dir" in r.stderr, r.stderr
+
+
+def test_an_output_that_is_an_input_is_refused(tmp_path):
+    """-o naming an input file (by its name, through a symbolic link or a hard link) is refused and the
+    input is left as it was; the merge's airframe may be its own output (edited in place)."""
+    import os
+    params = tmp_path / "a.toml"
+    params.write_text(TUNED)
+    link = tmp_path / "link.toml"
+    link.symlink_to(params.name)
+    hard = tmp_path / "hard.toml"
+    os.link(params, hard)
+    xml = tmp_path / "y.xml"
+    assert run("export", "-o", str(xml)).returncode == 0
+    xml_text = xml.read_text()
+    cases = [
+        (["export", str(params), "-o", str(params)], f"-o = {str(params)!r}: is the input PARAMS"),
+        (["export", "--params", str(params), "-o", str(link)], "is the input --params"),
+        (["export", str(params), "--format", "c-header", "-o", str(hard)], "is the input PARAMS"),
+        (["export", str(params), "--airframe", str(xml), "-o", str(params)], "is the input PARAMS"),
+        (["import-airframe", str(xml), "-o", str(xml)], f"-o = {str(xml)!r}: is the input AIRFRAME"),
+        (["import-airframe", str(xml), "--params", str(params), "-o", str(link)], "is the input --params"),
+    ]
+    for args, needle in cases:
+        r = run(*args)
+        assert r.returncode == 1, (args, r.stderr)
+        assert needle in r.stderr and "write to another file" in r.stderr, (args, r.stderr)
+        assert params.read_text() == TUNED and xml.read_text() == xml_text, args
+    assert link.is_symlink() and hard.read_text() == TUNED
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.toml", "hard.toml", "link.toml", "y.xml"]
+    # the in-place merge
+    r = run("export", str(params), "--airframe", str(xml), "-o", str(xml))
+    assert r.returncode == 0, r.stderr
+    assert "STABILIZATION_INDI_REF_ERR_Q: 90 -> 110" in r.stdout, r.stdout
+    assert 'name="REF_ERR_Q" value="110"' in xml.read_text()
