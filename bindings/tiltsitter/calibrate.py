@@ -91,13 +91,14 @@ def cmd_calibrate(args):
 
 def add_parser(sub):
     """Registers `calibrate` on the CLI's subparsers."""
+    from .cli import Once
     c = sub.add_parser("calibrate", help="fit the force model's free aero parameters to effectiveness targets (NLopt)")
     c.add_argument("targets", metavar="TARGETS.toml",
                    help="targets file (see docs/tuning.md, experiments/calibration/modeling_targets.toml)")
-    c.add_argument("--out", help="output directory (default runs/calibrate/<targets file name>)")
-    c.add_argument("--params", metavar="BASE.toml", help="base parameter file (replaces the file's [fit] base)")
-    c.add_argument("--algorithm", help="NLopt algorithm (replaces [fit] algorithm; default LN_BOBYQA)")
-    c.add_argument("--maxeval", help="cost evaluations (replaces [fit] maxeval; default 500)")
+    c.add_argument("--out", action=Once, help="output directory (default runs/calibrate/<targets file name>)")
+    c.add_argument("--params", action=Once, metavar="BASE.toml", help="base parameter file (replaces the file's [fit] base)")
+    c.add_argument("--algorithm", action=Once, help="NLopt algorithm (replaces [fit] algorithm; default LN_BOBYQA)")
+    c.add_argument("--maxeval", action=Once, help="cost evaluations (replaces [fit] maxeval; default 500)")
     c.set_defaults(func=cmd_calibrate)
 
 

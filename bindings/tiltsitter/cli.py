@@ -24,6 +24,46 @@ class UserError(Exception):
     """Bad input from the user: printed without a traceback, exit status 1."""
 
 
+class RepeatedOption(UserError):
+    """An option that takes one value given more than once (exit status 1)."""
+
+    def __init__(self, prog, message):
+        super().__init__(message)
+        self.prog = prog
+
+
+class Once(argparse.Action):
+    """An option that takes one value and may be given once: a second occurrence is refused,
+    naming the option and both values as given, instead of the last one silently winning. The
+    `type` conversion is done here, after that check, so the message shows the text given."""
+
+    def __init__(self, option_strings, dest, type=None, **kwargs):
+        super().__init__(option_strings, dest, **kwargs)
+        self.convert = type
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        seen = namespace.__dict__.setdefault(_GIVEN, {})
+        if self.dest in seen:
+            first_option, first = seen[self.dest]
+            names = "/".join(self.option_strings)
+            how = "" if first_option == option_string else f" (as {first_option}, then as {option_string})"
+            raise RepeatedOption(parser.prog, f"{names} given twice{how}: {first!r}, then {values!r}; "
+                                              "the option takes one value: give it once")
+        seen[self.dest] = (option_string, values)
+        if self.convert is not None:
+            try:
+                values = self.convert(values)
+            except argparse.ArgumentTypeError as e:
+                raise argparse.ArgumentError(self, str(e))
+            except (TypeError, ValueError):
+                name = getattr(self.convert, "__name__", repr(self.convert))
+                raise argparse.ArgumentError(self, f"invalid {name} value: {values!r}")
+        setattr(namespace, self.dest, values)
+
+
+_GIVEN = "_options_given"  # the Once options given so far, in the namespace being parsed
+
+
 def _nonneg_float(name, hi=math.inf, unit=""):
     def parse(text):
         try:
@@ -379,19 +419,19 @@ def build_parser():
                            parser_class=functools.partial(argparse.ArgumentParser, allow_abbrev=False))
 
     def common(sp, wind=True):
-        sp.add_argument("--params", type=_params_file, help="TOML file overriding the embedded airframe")
+        sp.add_argument("--params", action=Once, type=_params_file, help="TOML file overriding the embedded airframe")
         if wind:
-            sp.add_argument("--wind", choices=WIND_PRESETS, default="calm", help="wind preset")
+            sp.add_argument("--wind", action=Once, choices=WIND_PRESETS, default="calm", help="wind preset")
 
     f = sub.add_parser("fly", help="fly a scenario with the baseline controller (default: the full mission)")
     f.add_argument("scenario", nargs="?", default="mission", help="scenario name (see `tiltsitter scenarios`)")
-    f.add_argument("--controller", choices=("tre", "e", "tr"), default=None,
+    f.add_argument("--controller", action=Once, choices=("tre", "e", "tr"), default=None,
                    help="tre: tilt + elevons, e: elevons only, tr: tilt only (default: the --params file's "
                         "controller.variant if it sets one, else tre)")
-    f.add_argument("--params", type=_params_file, help="TOML file overriding the embedded parameters")
-    f.add_argument("--wind", choices=WIND_PRESETS, default=None, help="wind preset (default: the scenario's)")
-    f.add_argument("--seed", type=_seed, default=0)
-    f.add_argument("--out", default="runs/fly", help="output directory")
+    f.add_argument("--params", action=Once, type=_params_file, help="TOML file overriding the embedded parameters")
+    f.add_argument("--wind", action=Once, choices=WIND_PRESETS, default=None, help="wind preset (default: the scenario's)")
+    f.add_argument("--seed", action=Once, type=_seed, default=0)
+    f.add_argument("--out", action=Once, default="runs/fly", help="output directory")
     f.set_defaults(func=cmd_fly)
 
     sc = sub.add_parser("scenarios", help="list the built-in scenarios")
@@ -399,19 +439,19 @@ def build_parser():
 
     e = sub.add_parser("effectiveness", help="control effectiveness of the force model vs the targets")
     common(e, wind=False)
-    e.add_argument("--airspeed", type=_nonneg_float("--airspeed", MAX_AIRSPEED, " m/s"), default=0.0, help="m/s")
-    e.add_argument("--pitch-deg", type=_pitch_deg, default=0.0, help="deg (0 hover, -90 forward flight)")
+    e.add_argument("--airspeed", action=Once, type=_nonneg_float("--airspeed", MAX_AIRSPEED, " m/s"), default=0.0, help="m/s")
+    e.add_argument("--pitch-deg", action=Once, type=_pitch_deg, default=0.0, help="deg (0 hover, -90 forward flight)")
     e.set_defaults(func=cmd_effectiveness)
 
     w = sub.add_parser("windtunnel", help="the paper's wind-tunnel sweep: moments to CSV and PNG")
     common(w, wind=False)
-    w.add_argument("--airspeed", type=_nonneg_float("--airspeed", MAX_AIRSPEED, " m/s"), default=15.0, help="m/s")
-    w.add_argument("--out", default="runs/windtunnel", help="output directory")
+    w.add_argument("--airspeed", action=Once, type=_nonneg_float("--airspeed", MAX_AIRSPEED, " m/s"), default=15.0, help="m/s")
+    w.add_argument("--out", action=Once, default="runs/windtunnel", help="output directory")
     w.set_defaults(func=cmd_windtunnel)
 
     a = sub.add_parser("airframe", help="print (or write) the airframe parameters as TOML")
     common(a, wind=False)
-    a.add_argument("--write", type=Path, help="write to this file (atomically)")
+    a.add_argument("--write", action=Once, type=Path, help="write to this file (atomically)")
     a.set_defaults(func=cmd_airframe)
 
     from .export import add_parsers as add_export_parsers  # export, import-airframe
@@ -433,7 +473,12 @@ def _exit_on_sigterm():
 
 
 def main(argv=None):
-    args = build_parser().parse_args(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except RepeatedOption as e:
+        print(f"{e.prog}: error: {e}", file=sys.stderr)
+        return 1
+    args.__dict__.pop(_GIVEN, None)
     _exit_on_sigterm()
     try:
         return args.func(args)

@@ -127,19 +127,20 @@ def cmd_import_airframe(args):
 
 def add_parsers(sub):
     """Registers `export` and `import-airframe` on the CLI's subparsers."""
+    from .cli import Once
     e = sub.add_parser("export", help="export controller parameters to a Paparazzi airframe file or C header")
     e.add_argument("params_pos", nargs="?", metavar="PARAMS", help="TOML parameter file (default: embedded)")
-    e.add_argument("--params", help="TOML parameter file (same as PARAMS)")
-    e.add_argument("--format", choices=FORMATS, default="paparazzi", help="output format")
-    e.add_argument("-o", "--output", required=True, help="output file (written atomically)")
-    e.add_argument("--airframe", help="existing airframe XML to merge into (only changed values are edited)")
-    e.add_argument("--name", default="tiltsitter", help="airframe name of a new XML file")
+    e.add_argument("--params", action=Once, help="TOML parameter file (same as PARAMS)")
+    e.add_argument("--format", action=Once, choices=FORMATS, default="paparazzi", help="output format")
+    e.add_argument("-o", "--output", action=Once, required=True, help="output file (written atomically)")
+    e.add_argument("--airframe", action=Once, help="existing airframe XML to merge into (only changed values are edited)")
+    e.add_argument("--name", action=Once, default="tiltsitter", help="airframe name of a new XML file")
     e.set_defaults(func=cmd_export)
 
     i = sub.add_parser("import-airframe", help="read a Paparazzi airframe file into a parameter TOML")
     i.add_argument("airframe", metavar="AIRFRAME", help="airframe XML file")
-    i.add_argument("-o", "--output", required=True, help="TOML file to write (loadable by --params)")
-    i.add_argument("--params", help="base TOML parameter file (default: embedded)")
+    i.add_argument("-o", "--output", action=Once, required=True, help="TOML file to write (loadable by --params)")
+    i.add_argument("--params", action=Once, help="base TOML parameter file (default: embedded)")
     i.set_defaults(func=cmd_import_airframe)
 
 

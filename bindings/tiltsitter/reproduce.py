@@ -1487,14 +1487,15 @@ def _report(sections, rows, meta):
 
 def add_parser(sub):
     """Registers `tiltsitter reproduce` on the CLI's subparsers."""
+    from .cli import Once
     r = sub.add_parser("reproduce", help="run the paper's experiments and write a report with paper vs ours")
     r.add_argument("experiments", nargs="*", metavar="EXPERIMENT",
                    help=f"experiments to run (default: all): {', '.join(EXPERIMENTS)}")
-    r.add_argument("--out", default="runs/reproduce", help="output directory")
+    r.add_argument("--out", action=Once, default="runs/reproduce", help="output directory")
     r.add_argument("--quick", action="store_true", help="fewer seeds (under 5 minutes on 2 cores)")
-    r.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1),
+    r.add_argument("--jobs", action=Once, type=int, default=min(2, os.cpu_count() or 1),
                    help="worker processes for the flights (results do not depend on it)")
-    r.add_argument("--params", help="TOML file overriding the embedded parameters")
+    r.add_argument("--params", action=Once, help="TOML file overriding the embedded parameters")
     r.set_defaults(func=cmd_reproduce)
 
 

@@ -436,12 +436,13 @@ def cmd_tune(args):
 
 def add_parser(sub):
     """Registers `tune` on the CLI's subparsers."""
+    from .cli import Once
     t = sub.add_parser("tune", help="tune controller gains / weight schedules with NLopt over a sweep file")
     t.add_argument("sweep", metavar="SWEEP.toml", help="sweep file (see docs/tuning.md, experiments/sweeps/)")
-    t.add_argument("--out", help="output directory (default runs/tune/<sweep name>)")
+    t.add_argument("--out", action=Once, help="output directory (default runs/tune/<sweep name>)")
     t.add_argument("--resume", action="store_true", help="continue from --out's history.csv (only the baseline is re-flown, as a check)")
-    t.add_argument("--threads", default="1", help="flights of one evaluation in parallel (C++ thread pool)")
-    t.add_argument("--dask", metavar="ADDR", help="run the flights on Dask: local:N or tcp://HOST:PORT")
+    t.add_argument("--threads", action=Once, default="1", help="flights of one evaluation in parallel (C++ thread pool)")
+    t.add_argument("--dask", action=Once, metavar="ADDR", help="run the flights on Dask: local:N or tcp://HOST:PORT")
     t.set_defaults(func=cmd_tune)
 
 

@@ -309,3 +309,44 @@ def test_ctrl_c_says_interrupted_and_leaves_nothing(tmp_path):
     assert err.strip().endswith("tiltsitter reproduce: interrupted") and "Traceback" not in err, err
     assert not out.exists()
 
+
+
+def _subcommand_options():
+    import argparse
+    parser = cli.build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    for name, sp in sub.choices.items():
+        for a in sp._actions:
+            if a.option_strings and a.nargs is None and not isinstance(a, argparse._HelpAction):
+                yield name, a
+
+
+def test_every_option_that_takes_a_value_may_be_given_once():
+    options = list(_subcommand_options())
+    assert len(options) > 25
+    assert [(n, a.option_strings) for n, a in options if not isinstance(a, cli.Once)] == []
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["export", "--params", "a.toml", "--params", "b.toml", "-o", "o.xml"], "--params given twice: 'a.toml', then 'b.toml'"),
+    (["export", "-o", "a.xml", "--output", "b.xml"], "-o/--output given twice (as -o, then as --output): 'a.xml', then 'b.xml'"),
+    (["import-airframe", "x.xml", "-o", "a.toml", "-o", "b.toml"], "-o/--output given twice: 'a.toml', then 'b.toml'"),
+    (["fly", "--seed", "1", "--seed", "2"], "--seed given twice: '1', then '2'"),
+    (["fly", "--params", "a.toml", "--params", "b.toml"], "--params given twice: 'a.toml', then 'b.toml'"),
+    (["fly", "--out", "o1", "--out", "o2"], "--out given twice: 'o1', then 'o2'"),
+    (["effectiveness", "--pitch-deg=-8", "--pitch-deg=3"], "--pitch-deg given twice: '-8', then '3'"),
+    (["windtunnel", "--airspeed", "10", "--airspeed", "12"], "--airspeed given twice: '10', then '12'"),
+    (["airframe", "--write", "a.toml", "--write", "b.toml"], "--write given twice"),
+    (["tune", "s.toml", "--threads", "1", "--threads", "2"], "--threads given twice: '1', then '2'"),
+    (["calibrate", "t.toml", "--maxeval", "5", "--maxeval", "6"], "--maxeval given twice: '5', then '6'"),
+    (["reproduce", "--jobs", "1", "--jobs", "2"], "--jobs given twice: '1', then '2'"),
+])
+def test_an_option_given_twice_is_refused(args, needle, tmp_path, monkeypatch, capsys):
+    """The last one used to win silently (docs/paparazzi.md: status 1)."""
+    monkeypatch.chdir(tmp_path)
+    for name in ("a.toml", "b.toml"):
+        (tmp_path / name).write_text("")
+    assert cli.main(args) == 1
+    err = capsys.readouterr().err
+    assert f"tiltsitter {args[0]}: error: {needle}" in err and "give it once" in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.toml", "b.toml"]
