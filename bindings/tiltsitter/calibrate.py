@@ -16,6 +16,9 @@ from ._core import calibrate, load_calibration
 from .targets import error_pct
 
 
+FILES = ("calibration.md", "fitted.toml")
+
+
 def _maxeval(text):
     try:
         v = int(text)
@@ -72,7 +75,7 @@ def cmd_calibrate(args):
     if args.out is not None and not args.out:
         raise ValueError("--out '': must name a directory")
     out = Path(args.out) if args.out else Path("runs/calibrate") / Path(source).stem
-    _OutputDir(out).check()  # before the fit, not after it
+    _OutputDir(out, FILES).check()  # before the fit, not after it
     # Validated (file, --params, --algorithm, --maxeval) before anything is computed or written.
     spec = load_calibration(source, args.algorithm or "", maxeval, args.params or "")
     t0 = time.perf_counter()
@@ -80,7 +83,7 @@ def cmd_calibrate(args):
     elapsed = time.perf_counter() - t0
     report = report_text(spec, result, source)
     fitted = spec.fitted_toml(result["x"], fitted_header(spec, result, source))
-    with _OutputDir(out) as tmp:
+    with _OutputDir(out, FILES) as tmp:
         (tmp / "calibration.md").write_text(report)
         (tmp / "fitted.toml").write_text(fitted)
     sys.stdout.write(report)

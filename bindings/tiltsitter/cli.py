@@ -115,16 +115,19 @@ class _OutputDir:
     directory inside it and are moved into it only when the command succeeded, replacing
     files of the same names; other files in it are left alone. On failure (or
     interruption) nothing is left: not the temporary directory, nor the output directory
-    when this call created it. When the results cannot be moved (a name taken by a directory
-    where a file goes, or the other way round) nothing is moved and the temporary directory,
-    named in the error, keeps them."""
+    when this call created it. `files`: the names of the output files, when known: check()
+    refuses a name taken by a directory before any work. A name taken by the other kind
+    found only when the results are moved (a directory where a file goes, or the other way
+    round) stops the move before anything is moved, and the results are removed too."""
 
-    def __init__(self, path):
+    def __init__(self, path, files=()):
         self.raw = str(path)
         self.path = Path(path)
+        self.files = tuple(files)
 
     def check(self):
-        """Raises UserError when the path cannot be an output directory (call before long work)."""
+        """Raises UserError when the path cannot be an output directory, or an output file's
+        name in it is taken by a directory (call before long work)."""
         if not self.raw:
             raise UserError("--out '': must name a directory")
         p = self.path
@@ -139,6 +142,11 @@ class _OutputDir:
             raise UserError(f"--out {str(p)!r}: {str(q)!r} is not a directory")
         if not os.access(q, os.W_OK | os.X_OK):
             raise UserError(f"--out {str(p)!r}: {str(q)!r} is not writable")
+        for name in self.files:
+            dest = p / name
+            if dest.is_dir() and not dest.is_symlink():
+                raise UserError(f"--out {str(p)!r}: {str(dest)!r} is a directory, where the output file {name} "
+                                f"goes (remove or rename {str(dest)!r})")
 
     def __enter__(self):
         self.check()
@@ -165,36 +173,46 @@ class _OutputDir:
             except OSError:
                 break
 
+    def _fail(self):
+        shutil.rmtree(self.tmp, ignore_errors=True)
+        self._remove_created()
+
     def __exit__(self, exc_type, exc, tb):
         if exc_type is not None:
-            shutil.rmtree(self.tmp, ignore_errors=True)
-            self._remove_created()
+            self._fail()
             return False
-        items = sorted(self.tmp.iterdir())
-        # All or nothing: a name taken by the other kind (a directory where an output file goes,
-        # or a file or a symbolic link where an output directory goes) stops the move before
-        # anything is moved; the finished results stay in the temporary directory, named.
-        for item in items:
-            dest = self.path / item.name
-            item_dir = item.is_dir() and not item.is_symlink()
-            if not (dest.exists() or dest.is_symlink()):
-                continue
-            dest_dir = dest.is_dir() and not dest.is_symlink()
-            if dest_dir != item_dir:
-                what = ("a directory" if dest_dir else "a symbolic link" if dest.is_symlink() else "a file")
-                raise UserError(f"--out {str(self.path)!r}: {str(dest)!r} is {what}, where the output "
-                                f"{'directory' if item_dir else 'file'} {item.name} goes; nothing was moved: "
-                                f"the results are in {str(self.tmp)!r} (remove or rename {str(dest)!r})")
         try:
+            items = sorted(self.tmp.iterdir())
+            # All or nothing: a name taken by the other kind (a directory where an output file goes,
+            # or a file or a symbolic link where an output directory goes) stops the move before
+            # anything is moved.
             for item in items:
                 dest = self.path / item.name
-                if dest.is_dir() and not dest.is_symlink() and item.is_dir():
-                    shutil.rmtree(dest)  # an output directory of the same name from an earlier run
-                os.replace(item, dest)
-        except OSError as e:
-            raise UserError(f"--out {str(self.path)!r}: cannot move the results into place ({e.strerror or e}); "
-                            f"they are in {str(self.tmp)!r}")
-        self.tmp.rmdir()
+                item_dir = item.is_dir() and not item.is_symlink()
+                if not (dest.exists() or dest.is_symlink()):
+                    continue
+                dest_dir = dest.is_dir() and not dest.is_symlink()
+                if dest_dir != item_dir:
+                    what = ("a directory" if dest_dir else "a symbolic link" if dest.is_symlink() else "a file")
+                    raise UserError(f"--out {str(self.path)!r}: {str(dest)!r} is {what}, where the output "
+                                    f"{'directory' if item_dir else 'file'} {item.name} goes; nothing was written "
+                                    f"(remove or rename {str(dest)!r})")
+            moved = []
+            try:
+                for item in items:
+                    dest = self.path / item.name
+                    if dest.is_dir() and not dest.is_symlink() and item.is_dir():
+                        shutil.rmtree(dest)  # an output directory of the same name from an earlier run
+                    os.replace(item, dest)
+                    moved.append(item.name)
+            except OSError as e:
+                done = f"only {', '.join(moved)} moved" if moved else "nothing was moved"
+                raise UserError(f"--out {str(self.path)!r}: cannot move the results into place "
+                                f"({e.strerror or e}); {done}")
+            self.tmp.rmdir()
+        except BaseException:  # the results are removed: nothing partial is left
+            self._fail()
+            raise
         return False
 
 
@@ -256,6 +274,7 @@ def cmd_effectiveness(args):
 # ------------------------------------------------------------------- windtunnel
 WT_ANGLES_DEG = (-63.0, -37.8, -18.9, 0.0, 18.9, 37.8, 63.0)
 WT_THROTTLES = (0.0, 0.3, 0.5, 0.7)
+WINDTUNNEL_FILES = ("windtunnel.csv", "windtunnel.png")
 
 
 def windtunnel_table(cfg, airspeed=15.0):
@@ -270,12 +289,13 @@ def windtunnel_table(cfg, airspeed=15.0):
 
 
 def cmd_windtunnel(args):
+    _OutputDir(args.out, WINDTUNNEL_FILES).check()  # before the sweep, not after it
     cfg = _config(args)
     rows = windtunnel_table(cfg, args.airspeed)
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    with _OutputDir(args.out) as out:
+    with _OutputDir(args.out, WINDTUNNEL_FILES) as out:
         with open(out / "windtunnel.csv", "w", newline="") as f:
             w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
             w.writeheader()
@@ -311,12 +331,15 @@ def cmd_windtunnel(args):
 
 
 # ------------------------------------------------------------------------- fly
+FLY_FILES = ("log.csv", "summary.json", "track.png", "attitude.png", "actuators.png")
+
+
 def cmd_fly(args):
     from ._core import run_flight, scenarios
     names = [n for n, _ in scenarios()]
     if args.scenario not in names:
         raise UserError(f"scenario {args.scenario!r} is unknown (choices: {', '.join(names)})")
-    _OutputDir(args.out).check()  # before the flight, not after it
+    _OutputDir(args.out, FLY_FILES).check()  # before the flight, not after it
     cfg = _config(args)
     if args.controller is None:  # the params file's controller.variant if it sets one, else the default
         args.controller = {f["path"]: f["value"] for f in cfg.fields()}["controller.variant"]
@@ -343,7 +366,7 @@ def cmd_fly(args):
     log, summ = res["log"], res["summary"]
     summ = {"scenario": args.scenario, "controller": args.controller, "seed": args.seed,
             "wind": wind, **summ}
-    with _OutputDir(args.out) as out:
+    with _OutputDir(args.out, FLY_FILES) as out:
         cols = res["columns"]
         data = np.column_stack([log[c] for c in cols])
         np.savetxt(out / "log.csv", data, delimiter=",", header=",".join(cols), comments="", fmt="%.9g")

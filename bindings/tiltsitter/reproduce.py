@@ -231,6 +231,7 @@ class Experiment:
     name = ""
     title = ""
     paper_ref = ""
+    figures = ()  # the files analyse() writes into the output directory
 
     def __init__(self, quick):
         self.quick = quick
@@ -253,6 +254,7 @@ class WindTunnel(Experiment):
     name = "windtunnel"
     title = "Wind tunnel: pitch and roll moments vs elevon deflection and rotor tilt"
     paper_ref = "Sec. II-B, Fig. 5"
+    figures = ("windtunnel.png",)
     description = ("Force model at 15 m/s, zero angle of attack, both motors at throttle 0/30/50/70 %, "
                    "one actuator deflected by 0, +-18.9, +-37.8, +-63 deg (the paper's sweep).")
 
@@ -326,6 +328,7 @@ class Pivot(Experiment):
     name = "pivot"
     title = "Pivot robustness in gusts, and the E-tailsitter on the same gusts"
     paper_ref = "Sec. V-A, Fig. 9"
+    figures = ("pivot.png",)
     description = (
         "Eight pivot take-offs (full run: 24), one per wind seed, in the paper_outdoor wind (mean 6.7 m/s "
         "from the west at 10 m, less near the ground (log-law boundary layer), Dryden sigma_u 1.2 m/s, "
@@ -514,6 +517,7 @@ class Mission(Experiment):
     name = "mission"
     title = "Full-envelope autonomous flight"
     paper_ref = "Sec. V-B, Figs. 10-11"
+    figures = ("mission_track.png", "mission_attitude.png", "mission_actuators.png")
     description = ("Scenario mission in the paper_outdoor wind: pivot take-off, climb to 15 m, transition, "
                    "four waypoints at 16 m/s, back-transition, descent, pivot landing (TRE). The full run also "
                    "flies seeds 0-19 for the saturation statistics row; the figures show seed 1.")
@@ -681,6 +685,7 @@ class ClimbDescent(Experiment):
     name = "climb_descent"
     title = "Climb and descent, TRE vs E"
     paper_ref = "Sec. VI, Fig. 12"
+    figures = ("climb_descent_faces.png", "climb_descent.png")
     description = ("Scenario climb_descent: 8 m climb and descent at 1 m/s in the north_4 wind (4 m/s from the "
                    "north, light turbulence). Error = mean horizontal distance from the vertical path while the "
                    "climb / descent leg is active (the paper's 'distance MAE'), averaged over seeds; a flight that "
@@ -984,6 +989,7 @@ class SharpTurn(Experiment):
     name = "sharp_turn"
     title = "Sharp 'stop and go' turn, TRE vs E"
     paper_ref = "Sec. VI, Fig. 13"
+    figures = ("sharp_turn.png",)
     description = ("Scenario sharp_turn in the paper_outdoor wind (6.7 m/s from the west): 120 m out at "
                    "cruise, stop, hover 1 s, back along a line 12.3 deg off the outbound one.")
 
@@ -1044,6 +1050,7 @@ class Transition(Experiment):
     name = "transition"
     title = "Pitch control effectiveness during the transitions"
     paper_ref = "Sec. VI (text), Fig. 13"
+    figures = ("transition.png",)
     description = (
         "The paper quotes these numbers from its stop-and-go flights (Fig. 13: the transition and sharp turn "
         "process of the TRE and the E), so the rows use the sharp_turn flights in paper_outdoor, TRE and E "
@@ -1280,6 +1287,7 @@ class Roll(Experiment):
     name = "roll"
     title = "Roll authority in forward flight, TRE vs TR"
     paper_ref = "Sec. II-B and Conclusion (claim, no number)"
+    figures = ("roll.png",)
     description = ("Scenario roll_zigzag: a 150 m run-in at 16 m/s and four zig-zag legs (bank reversals at "
                    "each waypoint) at 15 m, TRE vs TR (tilt only), in calm air (in the paper_outdoor gusts both variants miss the last zig-zag waypoint, which says nothing about roll). Roll = the ZXY "
                    "roll angle, which in forward flight is the bank about the flight direction; error "
@@ -1364,6 +1372,7 @@ EXPERIMENTS = {c.name: c for c in (WindTunnel, Pivot, Mission, ClimbDescent, Sha
 
 
 # ================================================================ the command
+REPORT_FILES = ("report.md", "metrics.json")  # with the experiments' figures, what run() writes
 MAX_JOBS = 256  # worker processes (as tune --threads)
 
 
@@ -1518,7 +1527,8 @@ def cmd_reproduce(args):
             load_config(args.params)
         except ConfigError as e:
             raise UserError(str(e))
-    with _OutputDir(args.out) as out:
+    files = REPORT_FILES + tuple(f for n in names for f in EXPERIMENTS[n].figures)
+    with _OutputDir(args.out, files) as out:  # a name taken by a directory: refused before the flights
         rows, meta = run(names, out, args.quick, args.params, args.jobs, log=lambda s: print(s, flush=True))
     c = meta["verdict_counts"]
     print(f"{len(rows)} rows: {c[AGREES]} agree, {c[QUALITATIVE]} qualitative only, {c[DIFFERS]} differ, "

@@ -153,23 +153,77 @@ def test_windtunnel_outputs(tmp_path):
 
 
 def test_output_directory_is_all_or_nothing_and_never_empty(tmp_path):
-    """An output file whose name is taken by a directory stops the move before any output is
-    moved (it used to move the CSV and leave the PNG in a hidden directory); --out '' is refused."""
+    """An output file whose name is taken by a directory is refused before the work (it used to be
+    found after it, leaving the results in a hidden directory); --out '' is refused."""
     out = tmp_path / "wt"
     (out / "windtunnel.png").mkdir(parents=True)
     r = run("windtunnel", "--out", str(out))
     assert r.returncode == 1 and "is a directory, where the output file windtunnel.png goes" in r.stderr, r.stderr
-    assert "nothing was moved" in r.stderr
-    # Nothing moved: the finished results wait in the named temporary directory.
-    hidden = [p for p in out.iterdir() if p.name.startswith(".tiltsitter-partial-")]
-    assert sorted(p.name for p in out.iterdir() if p not in hidden) == ["windtunnel.png"] and len(hidden) == 1
-    assert str(hidden[0]) in r.stderr and (hidden[0] / "windtunnel.csv").is_file()
-    assert (out / "windtunnel.png").is_dir()
+    assert "written to" not in r.stdout
+    assert sorted(p.name for p in out.iterdir()) == ["windtunnel.png"] and (out / "windtunnel.png").is_dir()
     for cmd in (["windtunnel"], ["fly", "hover"]):
         r = run(*cmd, "--out", "")
         assert r.returncode == 1 and "--out '': must name a directory" in r.stderr, r.stderr
     r = run("reproduce", "pivot", "--quick", "--jobs", "300", "--out", str(tmp_path / "r"))
     assert r.returncode == 1 and "--jobs = 300: must be in [1, 256]" in r.stderr and not (tmp_path / "r").exists()
+
+
+@pytest.mark.parametrize("cmd, taken", [
+    (["fly", "hover"], "log.csv"),
+    (["fly", "hover"], "actuators.png"),
+    (["reproduce", "windtunnel", "--quick"], "report.md"),
+    (["reproduce", "windtunnel", "--quick"], "windtunnel.png"),
+    (["reproduce", "pivot", "--quick"], "pivot.png"),
+    (["calibrate", str(ROOT / "experiments/calibration/modeling_targets.toml")], "fitted.toml"),
+])
+def test_an_output_name_taken_by_a_directory_is_refused_before_the_work(cmd, taken, tmp_path):
+    """It used to be found after the whole run, which then exited 1 leaving .tiltsitter-partial-*."""
+    out = tmp_path / "o"
+    (out / taken).mkdir(parents=True)
+    r = run(*cmd, "--out", str(out))
+    assert r.returncode == 1, r.stderr
+    assert f"--out {str(out)!r}: {str(out / taken)!r} is a directory, where the output file {taken} goes" in r.stderr
+    assert "flying" not in r.stdout and "reproduce:" not in r.stdout and "Traceback" not in r.stderr
+    assert [p.name for p in out.iterdir()] == [taken]
+
+
+def test_reproduce_names_every_figure_it_writes():
+    """The names refused up front are the figures the experiments write."""
+    import inspect
+    import re
+    from tiltsitter import reproduce as rp
+    for cls in rp.EXPERIMENTS.values():
+        written = set(re.findall(r'"([A-Za-z0-9_]+\.png)"', inspect.getsource(cls)))
+        assert written == set(cls.figures), cls.name
+
+
+def test_a_clash_found_when_the_results_are_moved_leaves_nothing(tmp_path, monkeypatch):
+    """A name taken while the command ran: nothing is moved and the results are removed (they used to
+    stay in the hidden directory)."""
+    out = tmp_path / "o"
+    with pytest.raises(cli.UserError, match="nothing was written"):
+        with cli._OutputDir(out, ["a.csv"]) as tmp:
+            (tmp / "a.csv").write_text("1")
+            (tmp / "b.csv").write_text("2")
+            (out / "b.csv").mkdir()
+    assert [p.name for p in out.iterdir()] == ["b.csv"]
+    # a move that fails half-way: the results not yet moved are removed with the hidden directory
+    real_replace = cli.os.replace
+    calls = []
+
+    def replace(src, dst):
+        calls.append(src)
+        if len(calls) == 2:
+            raise OSError(28, "No space left on device")
+        real_replace(src, dst)
+
+    monkeypatch.setattr(cli.os, "replace", replace)
+    with pytest.raises(cli.UserError, match=r"cannot move the results into place \(No space left on device\); "
+                                            r"only a.csv moved"):
+        with cli._OutputDir(out, ["a.csv"]) as tmp:
+            (tmp / "a.csv").write_text("1")
+            (tmp / "c.csv").write_text("2")
+    assert sorted(p.name for p in out.iterdir()) == ["a.csv", "b.csv"]
 
 
 def test_airframe_roundtrip(tmp_path):
