@@ -407,9 +407,10 @@ def cmd_tune(args):
                       "(null where none succeeded)"}), indent=2, allow_nan=False))
         write_file_atomic(str(out / "report.md"), report_text(sweep, result, held, best_x))
         _plot_convergence(sorted(records, key=lambda r: (r["start"], r["eval"])), out / "convergence.png")
-    except Exception:
-        # A run that fails before recording an evaluation leaves nothing of its own: there is nothing
-        # to resume (an interrupted run keeps what a resume needs; a resumed run's state is not touched).
+    except BaseException:
+        # A run that fails or is stopped (Ctrl-C, SIGTERM) before recording an evaluation leaves
+        # nothing of its own: there is nothing to resume (a run stopped later keeps what a resume
+        # needs; a resumed run's state is not touched).
         if not records:
             for f in written:
                 f.unlink(missing_ok=True)

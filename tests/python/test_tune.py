@@ -382,3 +382,43 @@ def test_an_infeasible_best_is_marked_and_the_report_shows_base_and_initial(tmp_
     report = (out / "report.md").read_text()
     assert "| parameter | path | base | initial | tuned | bounds |" in report
     assert f"| theta | `controller.pivot.gain_theta` | {base_theta:.6g} | 1 |" in report
+
+
+@pytest.mark.parametrize("stop, status", [(KeyboardInterrupt, 130), (SystemExit(143), None)])
+def test_a_run_stopped_before_its_first_evaluation_leaves_nothing(tmp_path, monkeypatch, capsys, stop, status):
+    """Ctrl-C (or SIGTERM, which exits through SystemExit) during the baseline flights: sweep.toml,
+    sweep_base.toml and the directory the run made are removed, as after an error (they were kept:
+    the cleanup caught Exception only); an existing --out keeps what it held."""
+    from tiltsitter import cli, tune
+    out = None
+
+    class StoppedTuner:
+        def __init__(self, sweep, threads):
+            pass
+
+        def baseline(self):
+            assert (out / "sweep.toml").is_file() and (out / "sweep_base.toml").is_file()
+            raise stop
+
+    monkeypatch.setattr(tune, "Tuner", StoppedTuner)
+    monkeypatch.setattr(cli, "_exit_on_sigterm", lambda: None)
+    sweep = sweep_file(tmp_path)
+
+    def tune_into(path):
+        nonlocal out
+        out = path
+        argv = ["tune", str(sweep), "--out", str(path)]
+        if status is None:
+            with pytest.raises(SystemExit):
+                cli.main(argv)
+        else:
+            assert cli.main(argv) == status
+            assert "tiltsitter tune: interrupted" in capsys.readouterr().err
+
+    tune_into(tmp_path / "new" / "out")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["sweep.toml"]
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("x")
+    tune_into(mine)
+    assert sorted(p.name for p in mine.iterdir()) == ["notes.txt"]
