@@ -20,12 +20,12 @@ FILES = ("calibration.md", "fitted.toml")
 
 
 def _maxeval(text):
-    try:
-        v = int(text)
-    except ValueError:
-        v = None
-    if v is None or not 1 <= v <= 1000000:
-        raise ValueError(f"--maxeval = {text if v is not None else repr(text)}: must be an integer in [1, 1000000]")
+    from .cli import INT_RULE, decimal_int
+    v = decimal_int(text)
+    if v is None:
+        raise ValueError(f"--maxeval = {text!r}: {INT_RULE}, in [1, 1000000]")
+    if not 1 <= v <= 1000000:
+        raise ValueError(f"--maxeval = {text}: must be an integer in [1, 1000000]")
     return v
 
 

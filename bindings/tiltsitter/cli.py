@@ -5,6 +5,7 @@ import functools
 import json
 import math
 import os
+import re
 import shutil
 import sys
 import tempfile
@@ -64,12 +65,30 @@ class Once(argparse.Action):
 _GIVEN = "_options_given"  # the Once options given so far, in the namespace being parsed
 
 
+# Numbers on the command line are plain ASCII decimals: python's int() and float() also take
+# "1_0" (10), other scripts' digits ("٣", full-width "１６") and surrounding blanks, which a
+# script's typo or an encoding accident would then pass as a number.
+_DECIMAL_INT = re.compile(r"[+-]?[0-9]+")
+_DECIMAL_FLOAT = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+INT_RULE = "must be an integer (ASCII decimal digits, e.g. 42)"
+FLOAT_RULE = "must be a decimal number (ASCII digits, e.g. 16, -8.5 or 1e-3)"
+
+
+def decimal_int(text):
+    """The int of an ASCII decimal integer ("42", "-3"), else None."""
+    return int(text) if isinstance(text, str) and _DECIMAL_INT.fullmatch(text) else None
+
+
+def decimal_float(text):
+    """The float of an ASCII decimal number ("16", "-8.5", "1e-3"), else None (also "nan", "inf")."""
+    return float(text) if isinstance(text, str) and _DECIMAL_FLOAT.fullmatch(text) else None
+
+
 def _nonneg_float(name, hi=math.inf, unit=""):
     def parse(text):
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} = {text!r}: must be a number")
+        v = decimal_float(text)
+        if v is None:
+            raise argparse.ArgumentTypeError(f"{name} = {text!r}: {FLOAT_RULE}")
         if not math.isfinite(v) or v < 0:
             raise argparse.ArgumentTypeError(f"{name} = {text!r}: must be a finite number >= 0")
         if v > hi:
@@ -82,20 +101,18 @@ MAX_AIRSPEED = 100.0  # m/s, the simulator's speed bound ([sim] max_speed): beyo
 
 
 def _pitch_deg(text):
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--pitch-deg = {text!r}: must be a number")
+    v = decimal_float(text)
+    if v is None:
+        raise argparse.ArgumentTypeError(f"--pitch-deg = {text!r}: {FLOAT_RULE}")
     if not math.isfinite(v) or not -180.0 <= v <= 180.0:
         raise argparse.ArgumentTypeError(f"--pitch-deg = {text!r}: must be in [-180, 180]")
     return v
 
 
 def _seed(text):
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--seed = {text!r}: must be an integer")
+    v = decimal_int(text)
+    if v is None:
+        raise argparse.ArgumentTypeError(f"--seed = {text!r}: {INT_RULE}")
     if v < 0 or v >= 2 ** 64:
         raise argparse.ArgumentTypeError(f"--seed = {text!r}: must be in [0, 2^64)")
     return v

@@ -14,12 +14,12 @@ def flight_job(base_toml, scenario, overrides, seed):
     return flight_metrics(base_toml, scenario, [tuple(o) for o in overrides], int(seed))
 
 
-_LOCAL = re.compile(r"^local:(\d+)$")
+_LOCAL = re.compile(r"local:([0-9]+)")  # ASCII digits (\d would take any script's digits)
 
 
 def parse_address(text):
     """'local:N' (N >= 1 workers on this machine) or a scheduler address; raises ValueError naming the value."""
-    m = _LOCAL.match(text)
+    m = _LOCAL.fullmatch(text)
     if m:
         n = int(m.group(1))
         if not 1 <= n <= 256:
@@ -27,7 +27,8 @@ def parse_address(text):
         return ("local", n)
     if text.startswith("local"):
         raise ValueError(f"--dask = {text!r}: must be local:N (N workers) or a scheduler address tcp://HOST:PORT")
-    if not re.match(r"^(tcp|tls|inproc|ucx|ws|wss)://[^\s/]+(:\d+)?$", text) and not re.match(r"^[\w.\-]+:\d+$", text):
+    if not re.fullmatch(r"(tcp|tls|inproc|ucx|ws|wss)://[^\s/]+", text) and \
+            not re.fullmatch(r"[\w.\-]+:[0-9]+", text):
         raise ValueError(f"--dask = {text!r}: must be local:N (N workers) or a scheduler address tcp://HOST:PORT")
     return ("remote", text)
 

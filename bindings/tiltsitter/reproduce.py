@@ -1502,8 +1502,8 @@ def add_parser(sub):
                    help=f"experiments to run (default: all): {', '.join(EXPERIMENTS)}")
     r.add_argument("--out", action=Once, default="runs/reproduce", help="output directory")
     r.add_argument("--quick", action="store_true", help="fewer seeds (under 5 minutes on 2 cores)")
-    r.add_argument("--jobs", action=Once, type=int, default=min(2, os.cpu_count() or 1),
-                   help="worker processes for the flights (results do not depend on it)")
+    r.add_argument("--jobs", action=Once, default=None,
+                   help="worker processes for the flights (default 2, 1 on one core; results do not depend on it)")
     r.add_argument("--params", action=Once, help="TOML file overriding the embedded parameters")
     r.set_defaults(func=cmd_reproduce)
 
@@ -1515,8 +1515,16 @@ def cmd_reproduce(args):
     if unknown:
         raise UserError(f"unknown experiment(s) {', '.join(map(repr, unknown))} (choices: {', '.join(EXPERIMENTS)})")
     names = list(dict.fromkeys(names))
-    if not 1 <= args.jobs <= MAX_JOBS:
-        raise UserError(f"--jobs = {args.jobs}: must be in [1, {MAX_JOBS}] (worker processes)")
+    if args.jobs is None:
+        args.jobs = min(2, os.cpu_count() or 1)
+    else:
+        from .cli import INT_RULE, decimal_int
+        jobs = decimal_int(args.jobs)
+        if jobs is None:
+            raise UserError(f"--jobs = {args.jobs!r}: {INT_RULE}")
+        if not 1 <= jobs <= MAX_JOBS:
+            raise UserError(f"--jobs = {args.jobs}: must be in [1, {MAX_JOBS}] (worker processes)")
+        args.jobs = jobs
     if args.params and Path(args.params).is_dir():
         raise UserError(f"--params = {args.params!r}: is a directory, not a file")
     if args.params and not Path(args.params).is_file():

@@ -34,10 +34,10 @@ FIXED = ("start", "eval")
 
 def _positive_int(name, hi):
     def parse(text):
-        try:
-            v = int(text)
-        except ValueError:
-            raise ValueError(f"{name} = {text!r}: must be an integer")
+        from .cli import INT_RULE, decimal_int
+        v = decimal_int(text)
+        if v is None:
+            raise ValueError(f"{name} = {text!r}: {INT_RULE}")
         if not 1 <= v <= hi:
             raise ValueError(f"{name} = {text!r}: must be in [1, {hi}]")
         return v
@@ -283,11 +283,11 @@ def cmd_tune(args):
     if not sweep_path.is_file():
         raise ValueError(f"SWEEP = {args.sweep!r}: no such file")
     threads = _positive_int("--threads", 256)(args.threads)
-    sweep = load_sweep(str(sweep_path))  # validated before anything is written or flown
-    runner = None
     if args.dask:
         from .dask_eval import parse_address
         parse_address(args.dask)
+    sweep = load_sweep(str(sweep_path))  # validated before anything is written or flown
+    runner = None
     if not args.out and sweep.name and (sweep.name in (".", "..") or any(c in sweep.name for c in "/\\")):
         raise ValueError(f"{sweep_path}: [sweep] name = {sweep.name!r}: must be a plain name (no '/', '\\', "
                          "'.' or '..'): it names the output directory runs/tune/<name>")

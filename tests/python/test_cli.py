@@ -404,3 +404,49 @@ def test_an_option_given_twice_is_refused(args, needle, tmp_path, monkeypatch, c
     err = capsys.readouterr().err
     assert f"tiltsitter {args[0]}: error: {needle}" in err and "give it once" in err, err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.toml", "b.toml"]
+
+
+@pytest.mark.parametrize("args, flag, value", [
+    (["fly", "--seed", "1_0"], "--seed", "1_0"),
+    (["fly", "--seed", "\u0663"], "--seed", "\u0663"),  # ARABIC-INDIC DIGIT THREE
+    (["fly", "--seed", " 1"], "--seed", " 1"),
+    (["fly", "--seed", "1\n"], "--seed", "1\n"),
+    (["fly", "--seed", "1.0"], "--seed", "1.0"),
+    (["effectiveness", "--airspeed", "\uff11\uff16"], "--airspeed", "\uff11\uff16"),  # full-width 16
+    (["effectiveness", "--pitch-deg=-8_3"], "--pitch-deg", "-8_3"),
+    (["effectiveness", "--pitch-deg", " -8"], "--pitch-deg", " -8"),
+    (["effectiveness", "--airspeed", "infinity"], "--airspeed", "infinity"),
+    (["windtunnel", "--airspeed", "1_5"], "--airspeed", "1_5"),
+    (["calibrate", "t.toml", "--maxeval", "1_0"], "--maxeval", "1_0"),
+    (["calibrate", "t.toml", "--maxeval", "\u0663"], "--maxeval", "\u0663"),
+    (["tune", "s.toml", "--threads", "1_0"], "--threads", "1_0"),
+    (["tune", "s.toml", "--threads", "\uff12"], "--threads", "\uff12"),
+    (["tune", "s.toml", "--dask", "local:\u0663"], "--dask", "local:\u0663"),
+    (["reproduce", "windtunnel", "--jobs", "1_0"], "--jobs", "1_0"),
+    (["reproduce", "windtunnel", "--jobs", "\u0662"], "--jobs", "\u0662"),
+])
+def test_numbers_on_the_command_line_are_plain_ascii_decimals(args, flag, value, tmp_path, monkeypatch, capsys):
+    """int() and float() took "1_0" as 10, other scripts' digits and surrounding blanks."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / args[1]).write_text("") if args[1].endswith(".toml") else None
+    before = sorted(tmp_path.iterdir())
+    try:
+        status = cli.main(args + (["--out", "o"] if args[0] in ("fly", "windtunnel", "reproduce") else []))
+    except SystemExit as e:  # found by the argument parser
+        status = e.code
+    assert status in (1, 2)
+    err = capsys.readouterr().err
+    assert f"{flag} = {value!r}:" in err, err
+    assert sorted(tmp_path.iterdir()) == before
+
+
+def test_plain_decimals_are_taken():
+    assert [cli._seed(t) for t in ("0", "007", "+3", "18446744073709551615")] == [0, 7, 3, 2 ** 64 - 1]
+    airspeed = cli._nonneg_float("--airspeed", cli.MAX_AIRSPEED)
+    assert [airspeed(t) for t in ("16", "16.", ".5", "1e1", "2.5E-1", "+0")] == [16, 16, 0.5, 10, 0.25, 0]
+    assert [cli._pitch_deg(t) for t in ("-90", "-8.5", "45e0")] == [-90, -8.5, 45]
+    from tiltsitter.calibrate import _maxeval
+    from tiltsitter.dask_eval import parse_address
+    from tiltsitter.tune import _positive_int
+    assert _maxeval("500") == 500 and _positive_int("--threads", 256)("2") == 2
+    assert parse_address("local:2") == ("local", 2) and parse_address("tcp://10.0.0.1:8786")[0] == "remote"
