@@ -67,11 +67,15 @@ def fitted_header(spec, result, source):
 
 
 def cmd_calibrate(args):
-    from .cli import _OutputDir
+    from .cli import _OutputDir, not_a_file
     source = args.targets
-    if not Path(source).is_file():
-        raise ValueError(f"TARGETS = {source!r}: no such file")
+    for what, path in (("TARGETS", source), ("--params", args.params)):
+        why = None if path is None else not_a_file(path)
+        if why:
+            raise ValueError(f"{what} = {path!r}: {why}")
     maxeval = _maxeval(args.maxeval) if args.maxeval is not None else None
+    if args.algorithm == "":
+        raise ValueError("--algorithm = '': is empty: must name an NLopt algorithm (e.g. LN_BOBYQA)")
     if args.out is not None and not args.out:
         raise ValueError("--out '': must name a directory")
     out = Path(args.out) if args.out else Path("runs/calibrate") / Path(source).stem

@@ -118,13 +118,33 @@ def _seed(text):
     return v
 
 
+def not_a_file(path):
+    """Why `path` cannot be read as an input file ("no such file", "is a directory, not a file",
+    "is a character device, not a regular file", ...), or None for a regular file."""
+    import stat
+    if not str(path):
+        return "is empty: must name a file"
+    try:
+        mode = os.stat(path).st_mode
+    except (FileNotFoundError, NotADirectoryError):
+        return "is a broken symbolic link" if os.path.islink(path) else "no such file"
+    except OSError as e:  # e.g. a directory on the way that cannot be searched
+        return f"cannot be read ({e.strerror or e})"
+    if stat.S_ISREG(mode):
+        return None
+    if stat.S_ISDIR(mode):
+        return "is a directory, not a file"
+    kinds = ((stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+             (stat.S_ISFIFO, "a named pipe (FIFO)"), (stat.S_ISSOCK, "a socket"))
+    what = next((name for is_kind, name in kinds if is_kind(mode)), "a special file")
+    return f"is {what}, not a regular file"
+
+
 def _params_file(text):
-    p = Path(text)
-    if p.is_dir():
-        raise argparse.ArgumentTypeError(f"--params = {text!r}: is a directory, not a file")
-    if not p.is_file():
-        raise argparse.ArgumentTypeError(f"--params = {text!r}: no such file")
-    return p
+    why = not_a_file(text)
+    if why:
+        raise argparse.ArgumentTypeError(f"--params = {text!r}: {why}")
+    return Path(text)
 
 
 class _OutputDir:
@@ -441,9 +461,10 @@ def cmd_scenarios(args):
 def cmd_airframe(args):
     cfg = _config(args)
     text = cfg.to_toml("# TRE-tailsitter airframe (tiltsitter); units and sources on every line.")
-    if args.write:
+    if args.write is not None:
         from ._core import write_file_atomic
-        write_file_atomic(str(args.write), text)
+        from .export import _check_output
+        write_file_atomic(str(_check_output(args.write, "--write")), text)
         print(f"wrote {args.write}")
     else:
         sys.stdout.write(text)
@@ -491,7 +512,7 @@ def build_parser():
 
     a = sub.add_parser("airframe", help="print (or write) the airframe parameters as TOML")
     common(a, wind=False)
-    a.add_argument("--write", action=Once, type=Path, help="write to this file (atomically)")
+    a.add_argument("--write", action=Once, help="write to this file (atomically)")
     a.set_defaults(func=cmd_airframe)
 
     from .export import add_parsers as add_export_parsers  # export, import-airframe

@@ -13,31 +13,34 @@ from ._core import (export_airframe_xml, export_c_header, import_airframe, merge
                     write_file_atomic)
 
 FORMATS = ("paparazzi", "c-header")
+DEFAULT_NAME = "tiltsitter"  # the airframe name of a new XML file
 
 
 def _read_text(path, what):
+    from .cli import not_a_file
     p = Path(path)
-    if p.is_dir():
-        raise ValueError(f"{what} = {str(path)!r}: is a directory, not a file")
-    if not p.is_file():
-        raise ValueError(f"{what} = {str(path)!r}: no such file")
+    why = not_a_file(path)
+    if why:
+        raise ValueError(f"{what} = {str(path)!r}: {why}")
     try:
         return p.read_bytes().decode("utf-8")
     except UnicodeDecodeError as e:
         raise ValueError(f"{path}: not UTF-8 text (byte {e.start})")
 
 
-def _check_output(path):
+def _check_output(path, flag="-o"):
+    if not str(path):
+        raise ValueError(f"{flag} = '': is empty: must name a file")
     out = Path(path)
     if out.is_dir():
-        raise ValueError(f"-o = {str(path)!r}: is a directory")
+        raise ValueError(f"{flag} = {str(path)!r}: is a directory")
     parent = out.resolve().parent
     via = f" (where the symbolic link points: {str(out.resolve())!r})" if out.is_symlink() else ""
     shown = str(parent) if via else str(out.parent)
     if parent.exists() and not parent.is_dir():
-        raise ValueError(f"-o = {str(path)!r}: {shown!r} is a file, not a directory{via}")
+        raise ValueError(f"{flag} = {str(path)!r}: {shown!r} is a file, not a directory{via}")
     if not parent.is_dir():
-        raise ValueError(f"-o = {str(path)!r}: directory {shown!r} does not exist{via}")
+        raise ValueError(f"{flag} = {str(path)!r}: directory {shown!r} does not exist{via}")
     return out
 
 
@@ -72,13 +75,18 @@ def _exported(params, export, *args):
 
 
 def cmd_export(args):
-    if args.params_pos and args.params:
+    if args.params_pos is not None and args.params is not None:
         raise ValueError("give the parameter file either as PARAMS or as --params, not both")
-    params = args.params_pos or args.params
-    if params is not None:
-        _read_text(params, "PARAMS")  # clear message for a missing file before the TOML loader runs
+    params = args.params_pos if args.params_pos is not None else args.params
+    if params is not None:  # clear message for a missing file before the TOML loader runs
+        _read_text(params, "PARAMS" if args.params_pos is not None else "--params")
     if args.airframe and args.format != "paparazzi":
         raise ValueError(f"--airframe: only with --format paparazzi (got --format {args.format})")
+    if args.name is not None and (args.format != "paparazzi" or args.airframe):
+        # A C header has no airframe name; a merge keeps the existing file's (it edits values only).
+        raise ValueError(f"--name = {args.name!r}: names a new airframe file: not with "
+                         + (f"--format {args.format}" if args.format != "paparazzi" else
+                            f"--airframe (the merge keeps the name in {args.airframe})"))
     out = _check_output(args.output)
     # The merge's airframe may be its own output (`--airframe X -o X` edits X in place); the
     # parameter file may not.
@@ -91,9 +99,10 @@ def cmd_export(args):
         airframe = _read_text(args.airframe, "--airframe")
         text, changes, notes = _exported(params, merge_airframe, airframe, str(args.airframe), cfg)
     else:
-        if not re.fullmatch(r"[A-Za-z0-9_.\-]{1,64}", args.name or ""):
-            raise ValueError(f"--name = {args.name!r}: the airframe name must be 1 to 64 letters, digits, '_', '-' or '.'")
-        text = _exported(params, export_airframe_xml, cfg, args.name)
+        name = DEFAULT_NAME if args.name is None else args.name
+        if not re.fullmatch(r"[A-Za-z0-9_.\-]{1,64}", name):
+            raise ValueError(f"--name = {name!r}: the airframe name must be 1 to 64 letters, digits, '_', '-' or '.'")
+        text = _exported(params, export_airframe_xml, cfg, name)
         changes = None
     write_file_atomic(str(out), text)
     source = params or "the embedded default parameters"
@@ -110,6 +119,8 @@ def cmd_export(args):
 
 def cmd_import_airframe(args):
     xml = _read_text(args.airframe, "AIRFRAME")
+    if args.params is not None:
+        _read_text(args.params, "--params")
     out = _check_output(args.output)
     _refuse_overwriting_an_input(out, [("AIRFRAME", args.airframe), ("--params", args.params)])
     base = load_config(args.params)
@@ -134,7 +145,8 @@ def add_parsers(sub):
     e.add_argument("--format", action=Once, choices=FORMATS, default="paparazzi", help="output format")
     e.add_argument("-o", "--output", action=Once, required=True, help="output file (written atomically)")
     e.add_argument("--airframe", action=Once, help="existing airframe XML to merge into (only changed values are edited)")
-    e.add_argument("--name", action=Once, default="tiltsitter", help="airframe name of a new XML file")
+    e.add_argument("--name", action=Once, help=f"airframe name of a new XML file (default {DEFAULT_NAME}; "
+                                                "not with --airframe or --format c-header)")
     e.set_defaults(func=cmd_export)
 
     i = sub.add_parser("import-airframe", help="read a Paparazzi airframe file into a parameter TOML")

@@ -1525,11 +1525,12 @@ def cmd_reproduce(args):
         if not 1 <= jobs <= MAX_JOBS:
             raise UserError(f"--jobs = {args.jobs}: must be in [1, {MAX_JOBS}] (worker processes)")
         args.jobs = jobs
-    if args.params and Path(args.params).is_dir():
-        raise UserError(f"--params = {args.params!r}: is a directory, not a file")
-    if args.params and not Path(args.params).is_file():
-        raise UserError(f"--params = {args.params!r}: no such file")
-    if args.params:  # fail before any flight or output on a bad file
+    if args.params is not None:
+        from .cli import not_a_file
+        why = not_a_file(args.params)
+        if why:
+            raise UserError(f"--params = {args.params!r}: {why}")
+    if args.params is not None:  # fail before any flight or output on a bad file
         from . import ConfigError, load_config
         try:
             load_config(args.params)

@@ -279,11 +279,13 @@ def _check_recorded_baseline(sweep, recorded, flown, path):
 
 
 def cmd_tune(args):
+    from .cli import not_a_file
     sweep_path = Path(args.sweep)
-    if not sweep_path.is_file():
-        raise ValueError(f"SWEEP = {args.sweep!r}: no such file")
+    why = not_a_file(args.sweep)
+    if why:
+        raise ValueError(f"SWEEP = {args.sweep!r}: {why}")
     threads = _positive_int("--threads", 256)(args.threads)
-    if args.dask:
+    if args.dask is not None:  # '' too: it is no address
         from .dask_eval import parse_address
         parse_address(args.dask)
     sweep = load_sweep(str(sweep_path))  # validated before anything is written or flown

@@ -175,7 +175,8 @@ def test_bad_targets_file_exits_1_names_the_problem_and_writes_nothing(tmp_path,
     (["--maxeval", "0"], ["--maxeval = 0", "[1, 1000000]"]),
     (["--maxeval", "many"], ["--maxeval = 'many'", "integer"]),
     (["--maxeval", "2147483648"], ["--maxeval = 2147483648", "[1, 1000000]"]),
-    (["--params", "no_such_base.toml"], ["--params", "no_such_base.toml", "cannot open"]),
+    (["--params", "no_such_base.toml"], ["--params = 'no_such_base.toml': no such file"]),
+    (["--params", "/dev/null"], ["--params = '/dev/null': is a character device, not a regular file"]),
 ])
 def test_bad_options_exit_1_and_write_nothing(tmp_path, args, needles):
     out = tmp_path / "cal"

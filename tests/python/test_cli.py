@@ -450,3 +450,39 @@ def test_plain_decimals_are_taken():
     from tiltsitter.tune import _positive_int
     assert _maxeval("500") == 500 and _positive_int("--threads", 256)("2") == 2
     assert parse_address("local:2") == ("local", 2) and parse_address("tcp://10.0.0.1:8786")[0] == "remote"
+
+
+def test_paths_that_are_empty_or_not_regular_files_are_named_as_such(tmp_path, monkeypatch, capsys):
+    """airframe --write '' said ".: is a directory"; --params /dev/stdin "no such file"; an empty
+    --params, --dask or --algorithm was taken as not given."""
+    import os
+    monkeypatch.chdir(tmp_path)
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    (tmp_path / "s.toml").write_text("")
+    cases = [
+        (["airframe", "--write", ""], "--write = '': is empty: must name a file"),
+        (["airframe", "--write", str(tmp_path)], f"--write = {str(tmp_path)!r}: is a directory"),
+        (["fly", "--params", "/dev/null", "--out", "o"], "--params = '/dev/null': is a character device, not a regular file"),
+        (["fly", "--params", str(fifo), "--out", "o"], "is a named pipe (FIFO), not a regular file"),
+        (["fly", "--params", "", "--out", "o"], "--params = '': is empty: must name a file"),
+        (["effectiveness", "--params", "missing.toml"], "--params = 'missing.toml': no such file"),
+        (["calibrate", "/dev/null"], "TARGETS = '/dev/null': is a character device"),
+        (["calibrate", "s.toml", "--params", ""], "--params = '': is empty"),
+        (["calibrate", "s.toml", "--algorithm", ""], "--algorithm = '': is empty"),
+        (["tune", "/dev/null"], "SWEEP = '/dev/null': is a character device"),
+        (["tune", "s.toml", "--dask", ""], "--dask = '': must be local:N"),
+        (["reproduce", "windtunnel", "--params", "/dev/null", "--out", "o"], "--params = '/dev/null': is a character device"),
+        (["reproduce", "windtunnel", "--params", "", "--out", "o"], "--params = '': is empty"),
+    ]
+    for args, needle in cases:
+        try:
+            status = cli.main(args)
+        except SystemExit as e:  # found by the argument parser
+            status = e.code
+        err = capsys.readouterr().err
+        assert status in (1, 2) and needle in err, (args, err)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["pipe", "s.toml"]
+    link = tmp_path / "dangling.toml"
+    link.symlink_to(tmp_path / "nowhere.toml")
+    assert cli.not_a_file(link) == "is a broken symbolic link"

@@ -358,3 +358,52 @@ def test_an_output_that_is_an_input_is_refused(tmp_path):
     assert r.returncode == 0, r.stderr
     assert "STABILIZATION_INDI_REF_ERR_Q: 90 -> 110" in r.stdout, r.stdout
     assert 'name="REF_ERR_Q" value="110"' in xml.read_text()
+
+
+def test_messages_say_what_is_wrong_with_a_path(tmp_path, monkeypatch, capsys):
+    """-o '' said "is a directory" (of "."); a device or a pipe given as input said "no such file"."""
+    import os
+    from tiltsitter import cli
+    monkeypatch.chdir(tmp_path)
+    xml = tmp_path / "y.xml"
+    assert cli.main(["export", "-o", str(xml)]) == 0
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    capsys.readouterr()
+    cases = [
+        (["export", "-o", ""], "-o = '': is empty: must name a file"),
+        (["import-airframe", str(xml), "-o", ""], "-o = '': is empty: must name a file"),
+        (["export", "/dev/null", "-o", "o.xml"], "PARAMS = '/dev/null': is a character device, not a regular file"),
+        (["export", "--params", str(fifo), "-o", "o.xml"], f"--params = {str(fifo)!r}: is a named pipe (FIFO), not a regular file"),
+        (["export", "--params", "", "-o", "o.xml"], "--params = '': is empty: must name a file"),  # was the defaults
+        (["export", "--airframe", "/dev/null", "-o", "o.xml"], "--airframe = '/dev/null': is a character device"),
+        (["import-airframe", "/dev/null", "-o", "o.toml"], "AIRFRAME = '/dev/null': is a character device"),
+        (["import-airframe", str(xml), "--params", "/dev/null", "-o", "o.toml"], "--params = '/dev/null': is a character device"),
+        (["import-airframe", str(xml), "--params", "", "-o", "o.toml"], "--params = '': is empty"),
+    ]
+    for args, needle in cases:
+        assert cli.main(args) == 1, args
+        err = capsys.readouterr().err
+        assert needle in err, (args, err)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["pipe", "y.xml"]
+
+
+def test_name_is_refused_where_it_would_be_ignored(tmp_path, monkeypatch, capsys):
+    """--name names a new airframe file; with --format c-header or a merge (which keeps the existing
+    file's name) it was silently ignored."""
+    from tiltsitter import cli
+    monkeypatch.chdir(tmp_path)
+    xml = tmp_path / "y.xml"
+    assert cli.main(["export", "--name", "mine", "-o", str(xml)]) == 0
+    assert '<airframe name="mine">' in xml.read_text()
+    text = xml.read_text()
+    capsys.readouterr()
+    for args, needle in ((["--format", "c-header", "-o", "o.h"], "--name = 'other': names a new airframe file: "
+                                                                 "not with --format c-header"),
+                         (["--airframe", str(xml), "-o", str(xml)], "not with --airframe (the merge keeps the name")):
+        assert cli.main(["export", "--name", "other", *args]) == 1
+        assert needle in capsys.readouterr().err
+    assert xml.read_text() == text and sorted(p.name for p in tmp_path.iterdir()) == ["y.xml"]
+    assert cli.main(["export", "--airframe", str(xml), "-o", str(xml)]) == 0  # without --name: fine
+    assert cli.main(["export", "--name", "", "-o", "o.xml"]) == 1
+    assert "--name = '': the airframe name must be 1 to 64" in capsys.readouterr().err
