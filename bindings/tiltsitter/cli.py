@@ -387,10 +387,15 @@ def cmd_fly(args):
     # The wind: --wind if given, else the params file's [wind] table if it has one, else the
     # scenario's default preset.
     file_wind = args.params is not None and "wind" in _toml_tables(args.params)
-    if args.wind is None and not file_wind:
+    if args.wind is not None:
+        wind = args.wind
+    elif file_wind:
+        wind = f"[wind] of {args.params}"
+    else:
         from ._core import scenario_default_wind
-        cfg.set_wind_preset(scenario_default_wind(args.scenario))
-    wind = args.wind or (f"[wind] of {args.params}" if file_wind else "scenario default")
+        preset = scenario_default_wind(args.scenario)
+        cfg.set_wind_preset(preset)
+        wind = f"scenario default ({preset})"  # the preset that flew, as summary.json's "wind"
     print(f"flying {args.scenario!r} with the {args.controller.upper()} controller (wind {wind}, seed {args.seed})")
     last = [-1.0, ""]
 

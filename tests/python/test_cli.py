@@ -74,7 +74,8 @@ def test_fly_keeps_the_wind_of_the_params_file(tmp_path):
     assert r.returncode == 0, r.stderr
     row = next(csv.DictReader(open(out / "log.csv")))
     assert float(row["wind_N"]) < -2.0  # north_4: from the north, blowing south
-    assert json.loads((out / "summary.json").read_text())["wind"] == "scenario default"
+    assert json.loads((out / "summary.json").read_text())["wind"] == "scenario default (north_4)"  # which one
+    assert "(wind scenario default (north_4), seed 0)" in r.stdout
 
 
 def test_scenarios_lists_the_builtins():
