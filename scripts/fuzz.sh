@@ -7,14 +7,17 @@
 #                 importer and the merge into an airframe file, seeds
 #                 tests/fuzz/corpus/airframe_xml (valid_*: written by
 #                 `tiltsitter export` from the embedded defaults, a few
-#                 parameter variants and merges; the others hand-made).
+#                 parameter variants and merges; the others hand-made);
+#   sweep         tests/fuzz/fuzz_sweep.cc: the sweep-file reader of
+#                 `tiltsitter tune`, seeds tests/fuzz/corpus/sweep (the
+#                 shipped sweeps without their base file).
 # The contracts they check are at the top of each harness. New inputs go to
 # build/fuzz/corpus/<harness> (the repository corpus is only read); a finding
 # is written to build/fuzz/artifacts/<harness>-... and fails the script once
 # every harness has run. Reproduce one with
 #   build/fuzz/tests/fuzz/fuzz_<harness> build/fuzz/artifacts/<harness>-crash-...
 # and turn it into a regression test (TOML: tests/core/test_config_fuzz_regressions.cc,
-# XML: tests/optim/test_paparazzi_fuzz_regressions.cc).
+# XML: tests/optim/test_paparazzi_fuzz_regressions.cc, sweeps: tests/optim/test_tuner.cc).
 # Installs clang and its libFuzzer runtime if missing (not in scripts/setup.sh:
 # users do not need them).
 # Usage: scripts/fuzz.sh [SECONDS [HARNESS...]]   (SECONDS per harness; default: every harness)
@@ -24,7 +27,7 @@ cd "$(dirname "$0")/.."
 DURATION=${1:-600}
 case "$DURATION" in ''|*[!0-9]*|0) echo "fuzz.sh: SECONDS = '$DURATION': must be a whole number > 0" >&2; exit 2;; esac
 [ $# -gt 0 ] && shift
-ALL_HARNESSES=(toml airframe_xml)
+ALL_HARNESSES=(toml airframe_xml sweep)
 HARNESSES=("$@")
 [ ${#HARNESSES[@]} -eq 0 ] && HARNESSES=("${ALL_HARNESSES[@]}")
 for h in "${HARNESSES[@]}"; do
@@ -79,6 +82,14 @@ toml_dict() {
                '_deg' '"calm"' '"custom"' '"paper_outdoor"'
   sed -n 's/^\[\([a-z_.]*\)\].*/"\1"/p; s/^\([a-z_0-9]*\) *=.*/"\1"/p' experiments/airframes/*.toml | sort -u
 }
+# Sweep files: TOML tokens plus every section, key and quoted name of the shipped sweeps.
+sweep_dict() {
+  dict_entries '=' '[' ']' '[[' ']]' '{' '}' ',' '.' '#' '"' "'" 'true' 'false' 'nan' '+inf' '1e308' '-0.0' \
+               '0x7f' '1_000' '1979-05-27' '"lin"' '"log"' '"LN_BOBYQA"' '"GN_DIRECT_L"' '"LN_COBYLA"' \
+               '"controller.pivot.k1"' '"controller.schedule.fwd_start_deg"' '"controller.indi.rate"'
+  sed -n 's/^\[\([a-z_.]*\)\].*/"\1"/p; s/^\([a-z_0-9]*\) *=.*/"\1"/p; s/.*\("[a-zA-Z_.0-9]*"\).*/\1/p' \
+    tests/fuzz/corpus/sweep/*.toml | sort -u
+}
 # Airframe XML: markup, numbers, units and actuator names the importer reads,
 # plus every section name, prefix and define name (short and prefixed) of the
 # exported seeds.
@@ -109,6 +120,7 @@ for h in "${HARNESSES[@]}"; do
   case "$h" in
     toml) what="the TOML loader"; seeds=(tests/fuzz/corpus/toml experiments/airframes); max_len=16384;;
     airframe_xml) what="the airframe XML importer and merge"; seeds=(tests/fuzz/corpus/airframe_xml); max_len=32768;;
+    sweep) what="the sweep-file reader"; seeds=(tests/fuzz/corpus/sweep); max_len=16384;;
   esac
   dict="$BUILD/$h.dict"
   "${h}_dict" >"$dict"

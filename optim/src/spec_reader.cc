@@ -1,5 +1,6 @@
 #include "spec_reader.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <filesystem>
@@ -68,11 +69,11 @@ std::string Num(double v) {
 void Reader::Error(const toml::node* n, const std::string& key, const std::string& msg) {
   std::string where = origin_;
   if (n && n->source().begin.line > 0) where.append(":").append(std::to_string(n->source().begin.line));
-  errors.push_back(where + ": " + key + msg);
+  errors.push_back(where + ": " + Printable(key) + msg);  // a key may be any quoted text
 }
 
 std::string Reader::Show(const toml::node& n) {
-  if (auto s = n.value<std::string>()) return " = \"" + *s + "\"";
+  if (auto s = n.value<std::string>()) return " = \"" + Printable(*s) + "\"";
   if (n.is_integer()) return " = " + std::to_string(*n.value<std::int64_t>());
   if (auto d = n.value<double>()) return " = " + Num(*d);
   if (n.is_array()) return " = [...]";
@@ -135,6 +136,12 @@ bool Reader::Str(const toml::table& t, const std::string& prefix, const char* ke
     return false;
   }
   out = *n->value<std::string>();
+  // Names, paths and choices are one line; a description may be any text.
+  if (std::string_view(key) != "description" &&
+      std::any_of(out.begin(), out.end(), [](char c) { return static_cast<unsigned char>(c) < 0x20 || c == 0x7F; })) {
+    Error(n, prefix + key, Show(*n) + ": must not contain control characters (a newline, a tab, ...)");
+    return false;
+  }
   return true;
 }
 

@@ -298,7 +298,13 @@ std::vector<Metrics> Tuner::RunLocal(const std::vector<FlightJob>& jobs) {
 
 std::vector<Metrics> Tuner::Baseline() {
   const std::vector<Metrics> f = runner_(objective_.Jobs({}, spec_.tuning_seeds));
-  objective_.SetBaseline(f, static_cast<int>(spec_.tuning_seeds.size()));
+  try {
+    objective_.SetBaseline(f, static_cast<int>(spec_.tuning_seeds.size()));
+  } catch (const ConfigError& e) {
+    // The sweep file whose [scenarios.X] and tuning_seeds gave those flights.
+    throw ConfigError(spec_.origin + ": " + e.what() + " (on the " + std::to_string(spec_.tuning_seeds.size()) +
+                      " tuning_seeds)");
+  }
   baseline_eval_ = objective_.Reduce(f, static_cast<int>(spec_.tuning_seeds.size()));
   return f;
 }

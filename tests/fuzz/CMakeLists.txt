@@ -1,8 +1,14 @@
 # libFuzzer harnesses (TILTSITTER_FUZZ=ON, clang only). scripts/fuzz.sh builds and runs them;
-# the seed corpora live in corpus/<corpus>/ (fuzz_toml: toml, fuzz_airframe_xml: airframe_xml).
+# the seed corpora live in corpus/<corpus>/ (fuzz_toml: toml, fuzz_airframe_xml: airframe_xml,
+# fuzz_sweep: sweep).
 add_executable(fuzz_toml fuzz_toml.cc)
 target_link_libraries(fuzz_toml PRIVATE tiltsitter::core)
 target_link_options(fuzz_toml PRIVATE -fsanitize=fuzzer)
+
+# The sweep-file reader of `tiltsitter tune`.
+add_executable(fuzz_sweep fuzz_sweep.cc)
+target_link_libraries(fuzz_sweep PRIVATE tiltsitter::optim)
+target_link_options(fuzz_sweep PRIVATE -fsanitize=fuzzer)
 
 # The airframe importer and merge; the harness reads the merged tree itself with pugixml.
 find_package(pugixml REQUIRED)

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <stdexcept>
 
 #include "tiltsitter/model/config_io.h"
@@ -78,6 +79,21 @@ TEST(Sweep, BadFilesNameKeyValueAndRule) {
   ExpectSweepError(Replace(SmallSweep(), "lower = 0.3", "lower = -0.3"), {"params.theta.lower", "-0.3", "> 0 for scale = \"log\""});
   ExpectSweepError(Replace(SmallSweep(), "maxeval = 5", "maxeval = 0"), {"sweep.maxeval", "0", "integer in [1"});
   ExpectSweepError(SmallSweep() + "bogus = 1\n", {"bogus", "unknown key"});
+  // Control characters in a string or a quoted key (a fuzz finding: a newline in a path split
+  // the error into a line that names no file) are refused or escaped: one error, one line.
+  try {
+    LoadSweep(Replace(SmallSweep(), "path = \"controller.pivot.gain_q\"", "path = \"controller.pi\\nvot.gain_q\""),
+              "nl.toml");
+    FAIL() << "a path with a newline loaded";
+  } catch (const ConfigError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("path = \"controller.pi\\nvot.gain_q\": must not contain control characters"), std::string::npos)
+        << msg;
+    std::istringstream lines(msg);
+    for (std::string line; std::getline(lines, line);) EXPECT_EQ(line.rfind("nl.toml:", 0), 0u) << line;
+  }
+  ExpectSweepError(SmallSweep() + "[params.\"a\\tb\"]\npath = \"aero.cd0\"\nlower = 0.01\nupper = 0.03\nbogus = 1\n",
+                   {"bad.toml:", "params.a\\tb.bogus: unknown key"});
   // A failed flight's cost P (2 - progress / 2) must stay finite: P is bounded.
   ExpectSweepError(Replace(SmallSweep(), "maxeval = 5\n", "maxeval = 5\nfailure_penalty = 1e308\n"),
                    {"sweep.failure_penalty", "1e+308", "must be in (1, 1e6]"});

@@ -300,6 +300,7 @@ def test_a_failed_run_leaves_no_output_and_resume_of_nothing_says_so(tmp_path):
     out = tmp_path / "new" / "out"
     r = run(sweep, "--out", out)
     assert r.returncode == 1 and "every baseline flight fails" in r.stderr and "Traceback" not in r.stderr, r.stderr
+    assert f"{sweep}: scenario pivot_takeoff: every baseline flight fails" in r.stderr, r.stderr  # names the file
     assert not out.exists() and not out.parent.exists()  # nor the parent it made
     # --resume on an --out with nothing recorded starts afresh, and says so.
     ok = sweep_file(tmp_path, maxeval=2, alg="LN_SBPLX", name="ok.toml")

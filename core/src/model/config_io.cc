@@ -19,17 +19,6 @@
 
 namespace tiltsitter {
 
-namespace {
-
-// Shortest round-trip text of a double.
-std::string Shortest(double v) {
-  char buf[64];
-  auto r = std::to_chars(buf, buf + sizeof buf, v);
-  std::string s(buf, r.ptr);
-  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
-  return s;
-}
-
 // Text from the input made safe for a one-line message: control characters escaped.
 std::string Printable(std::string_view text) {
   std::string out;
@@ -52,6 +41,18 @@ std::string Printable(std::string_view text) {
   }
   return out;
 }
+
+namespace {
+
+// Shortest round-trip text of a double.
+std::string Shortest(double v) {
+  char buf[64];
+  auto r = std::to_chars(buf, buf + sizeof buf, v);
+  std::string s(buf, r.ptr);
+  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
+  return s;
+}
+
 
 std::string Join(const std::vector<std::string>& path, std::string_view key) {
   std::string out;

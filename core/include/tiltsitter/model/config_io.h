@@ -4,6 +4,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "tiltsitter/model/params.h"
@@ -72,6 +73,9 @@ template <Visitable T>
 void Validate(T& root, const std::string& origin = "<defaults>") {
   ValidateParams(VisitFn::Of(root), origin);
 }
+
+// Text from an input made safe for a one-line message: control characters escaped (\n, \x01).
+std::string Printable(std::string_view text);
 
 // Writes `root` as a commented TOML document (unit and source on every key).
 std::string ToTomlString(VisitFn root, const std::string& header);
