@@ -180,7 +180,7 @@ toml::table ParseDocument(const std::string& text, const std::string& origin) {
   try {
     return toml::parse(text, origin);
   } catch (const toml::parse_error& e) {
-    throw ConfigError(origin + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
+    throw ConfigError(origin + ":" + std::to_string(e.source().begin.line) + ": " + Printable(e.description()));
   }
 }
 

@@ -94,6 +94,15 @@ TEST(Sweep, BadFilesNameKeyValueAndRule) {
   }
   ExpectSweepError(SmallSweep() + "[params.\"a\\tb\"]\npath = \"aero.cd0\"\nlower = 0.01\nupper = 0.03\nbogus = 1\n",
                    {"bad.toml:", "params.a\\tb.bogus: unknown key"});
+  // toml++'s own description quotes the input, a newline included (fuzz finding): escaped.
+  try {
+    LoadSweep(Replace(SmallSweep(), "maxeval = 5\n", "maxeval = 5\nx = t\n\n"), "nl3.toml");
+    FAIL() << "a bare t loaded";
+  } catch (const ConfigError& e) {
+    const std::string msg = e.what();
+    EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+    EXPECT_EQ(msg.rfind("nl3.toml:", 0), 0u) << msg;
+  }
   // A failed flight's cost P (2 - progress / 2) must stay finite: P is bounded.
   ExpectSweepError(Replace(SmallSweep(), "maxeval = 5\n", "maxeval = 5\nfailure_penalty = 1e308\n"),
                    {"sweep.failure_penalty", "1e+308", "must be in (1, 1e6]"});
