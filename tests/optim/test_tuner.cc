@@ -244,6 +244,13 @@ TEST(Sweep, TomlParserDefectsAreRefusedBeforeParsing) {
                    {"bad.toml:2:7: TOML syntax error: non-ASCII character outside a comment or a string"});
   ExpectSweepError(Replace(ok, "[sweep]\n", "[[[1]]]\n[sweep]\n"), {"bad.toml:1:3", "expected a key in the table header"});
   ExpectSweepError(Replace(ok, "[sweep]\n", "[sweep]\nx = 1979-05-27\n"), {"'-' after a digit makes a date"});
+  // A quote glued to a malformed value ("+++\"x") opens no string for the parser, which scans on
+  // through it and reached undefined behaviour on a non-ASCII character (fuzz_sweep finding).
+  ExpectSweepError(Replace(ok, "[sweep]\n", "[sweep]\nx = +++c)+++\"DG\xC3\xBC=t\n"),
+                   {"bad.toml:2:", "non-ASCII character outside a comment or a string"});
+  ExpectSweepError(Replace(ok, "[sweep]\n", "[sweep]\nx = 1.\"\xC3\xBC\"\n"), {"bad.toml:2:", "non-ASCII"});
+  // A quoted key part after a dot is a string: it loads.
+  EXPECT_NO_THROW(LoadSweep(Replace(ok, "[params.theta]", "[params.\"theta\"]"), "ok.toml"));
   // Comments and strings may hold any text; arrays over several lines with comments load.
   EXPECT_NO_THROW(LoadSweep(Replace(ok, "[sweep]\n", "# r\xC3\xA9glage \xE2\x80\x94 notes\n[sweep]\n"), "ok.toml"));
   EXPECT_NO_THROW(LoadSweep(Replace(ok, "tuning_seeds = [", "tuning_seeds = [ # seeds\n  "), "ok.toml"));

@@ -393,6 +393,21 @@ void CheckBeforeParsing(const std::string& text, const std::string& origin, bool
   };
   bool escaped = false;  // the previous character was a backslash inside a basic string
   std::vector<char> nest;  // open arrays '[' and inline tables '{' (documents with arrays)
+  // Whether a quote at i (in code) starts a string for the parser: at the start of a value or a
+  // key (after a blank, '=', '[', ',', '{' or a line break) or of a dotted key's part (after
+  // '.', unless the dot is inside a value, "x = 1.\"..."). Glued to any other character it is
+  // part of a malformed value the parser scans on through.
+  auto QuoteOpensString = [&](size_t i) {
+    if (i == start) return true;
+    const char p = text[i - 1];
+    if (p == ' ' || p == '\t' || p == '\n' || p == '\r' || p == '=' || p == '[' || p == ',' || p == '{') return true;
+    if (p != '.') return false;
+    if (!nest.empty() && nest.back() == '[') return false;  // an array holds values only
+    size_t j = i - 1;
+    while (j > start && (IsBareKeyChar(text[j - 1]) || text[j - 1] == '.' || text[j - 1] == '+')) --j;
+    while (j > start && (text[j - 1] == ' ' || text[j - 1] == '\t')) --j;
+    return !(j > start && text[j - 1] == '=');
+  };
   for (size_t i = start; i < n; ++i) {
     const char c = text[i];
     const auto u = static_cast<unsigned char>(c);
@@ -445,9 +460,9 @@ void CheckBeforeParsing(const std::string& text, const std::string& origin, bool
           fail(i, "'-' after a digit makes a date here, and no field takes a date or time");
         } else if (c == '#') {
           state = kComment;
-        } else if ((c == '"' || c == '\'') && i > start && IsBareKeyChar(text[i - 1])) {
-          // A quote right after a bare character ("1'78-02-27 3") opens no string: the parser
-          // reads on past it as a value, so the rules of code text go on applying.
+        } else if ((c == '"' || c == '\'') && !QuoteOpensString(i)) {
+          // A quote glued to a value's text ("1'78-02-27 3", "+++\"x") opens no string: the
+          // parser reads on past it as the value, so the rules of code text go on applying.
         } else if (c == '"' || c == '\'') {
           const bool multi = run(i, c) >= 3;
           if (multi) i += 2;
