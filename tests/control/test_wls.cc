@@ -62,10 +62,12 @@ namespace {
 // 1e-9 is the acceptance line of the issue.
 constexpr double kCostRelTol = 1e-9;
 // KKT tolerances on g_j = a_j^T (A u - b), in roundoff units. A bound's
-// multiplier is checked against the roundoff of its own evaluation,
-// eps |a_j|^T (|A| |u| + |b|) (the solver releases bounds beyond 100 of them); a
-// free input's gradient also carries the solve error from the other columns,
-// which only the norm-wise eps |a_j| (|A| |u| + |b|) bounds (seen: <= 1.5 units).
+// multiplier is checked against the roundoff of its own evaluation from u,
+// eps |a_j|^T (|A| |u| + |b|) (an evaluation that is only good to about that:
+// the solver takes its multipliers from the QR instead, and the tests that
+// need their sign compare with the brute force); a free input's gradient also
+// carries the solve error from the other columns, which only the norm-wise
+// eps |a_j| (|A| |u| + |b|) bounds (seen: <= 1.5 units).
 constexpr double kKktRoundoffUnits = 1000;
 // Distance (relative to max(1, |bound|)) under which an input counts as at its bound.
 constexpr double kBoundTol = 1e-12;
@@ -509,6 +511,188 @@ TEST(Wls, WeakInputWithNearlyReachableObjective) {
     EXPECT_NEAR(Cost(p, r.u), best, kCostRelTol * best) << "problem " << k;
     ExpectKkt(p, r);
   }
+}
+
+TEST(Wls, SmallPreferenceMultiplierReleasesItsBound) {
+  // An attitude-loop problem (gamma 1e4, Wv = (10, 10, 0.1, 1), input weights
+  // ~1e-3) warm started with the left tilt at its upper bound. The objective
+  // is reached either way; the bounds are decided by the input weights alone,
+  // whose pull on the right elevon at its lower bound (-63 deg) is a
+  // multiplier of -1.7e-5. Evaluated from u as a_j^T (b - A u), that sum of
+  // terms ~1e10 is only good to ~1e-6 and was taken as zero (tolerance 6e-5):
+  // the solver stopped with the elevon on its limit at 15 times the optimal
+  // cost, where the optimum has it free at +0.046 rad.
+  Problem64 p;
+  p.G.row(0) << -53.98366838836732, -54.144665809425966, 10.794372135856234, -18.482465734593756,
+      0.0, 0.0;
+  p.G.row(1) << 32.66054733202402, 88.30469473691103, 21.147570800564708, -13.432472507069765,
+      32.881356235377794, 32.881356235377794;
+  p.G.row(2) << -19.63591694143505, 53.08985283576711, -12.714175899491025, -8.075765289098912,
+      28.771278664726072, -28.771278664726072;
+  p.G.row(3) << -5.326167676993048, 5.342052096961561, 1.0650005396043203, 1.8235276431850886, 0.0, 0.0;
+  p.v << 12.422472749175956, -15.159995344802452, 10.41190541305805, 1.3604821324507728;
+  p.wv << 10, 10, 0.1, 1;
+  p.wu << 0.0011571978965574689, 0.0011571978965574689, 0.001, 0.001,
+      0.00369448813663184, 0.00369448813663184;
+  p.up << -1.0635790584650575, 0.5886140703475548, 0.0, 0.0, -0.1560641267343412, 0.06752923089413665;
+  p.umin << -2.163136487221485, -0.5109433584088728, -2.7791628055664623, -4.3884565269970635,
+      -1.2556215554907688, -1.032028197862291;
+  p.umax << 0.035978370291370076, 1.6881714991039822, 4.820837194433537, 3.211543473002936,
+      0.9434933020220864, 1.1670866596505642;
+  p.gamma = 1e4;
+  WlsResult<6> warm;
+  warm.u << 0.050642804091437954, -0.08582894452779959, 1.0368363489765298, -0.4217089445993498,
+      -0.053225706553976404, -0.6694717318640124;
+  warm.active = {1, 0, 0, 0, 0, 0};
+
+  const BruteForce<6> bf = SolveBruteForce(p);
+  const WlsResult<6>* starts[] = {&warm, nullptr};
+  for (const WlsResult<6>* start : starts) {
+    const WlsResult<6> r = SolveWls(p, 100, start);
+    ASSERT_TRUE(r.converged);
+    EXPECT_NEAR(Cost(p, r.u), bf.cost, kCostRelTol * bf.cost) << (start ? "warm" : "cold");
+    EXPECT_LE((r.u - bf.u).cwiseAbs().maxCoeff(), 1e-9) << (start ? "warm" : "cold");
+    EXPECT_EQ(r.active[5], 0);
+    EXPECT_NEAR(r.u[5], 0.045952307107986624, 1e-9);
+    ExpectKkt(p, r);
+  }
+}
+
+// The INDI attitude loop's effectiveness (tilt-rotor tailsitter, wls_alloc
+// input order: tilt L/R, thrust L/R, elevon L/R) at the actuator state u0, for
+// elevon pitch and yaw effectiveness gp, gy.
+Eigen::Matrix<double, 4, 6> AttitudeEffectiveness(const Vec6& u0, double gp, double gy) {
+  const double m = 0.4561, Ix = 0.0072, Iy = 0.0031, Iz = 0.011, arm_y = 0.16, arm_x = 0.075;
+  Eigen::Matrix<double, 4, 6> G = Eigen::Matrix<double, 4, 6>::Zero();
+  for (int s = 0; s < 2; ++s) {
+    const double d = u0[s], T = std::max(0.0, u0[2 + s]), side = s == 0 ? 1 : -1;
+    G(0, s) = -side * arm_y * T * std::sin(d) / Ix;
+    G(1, s) = arm_x * T * std::cos(d) / Iy;
+    G(2, s) = -side * arm_y * T * std::cos(d) / Iz;
+    G(3, s) = -T * std::sin(d) / m;
+    G(0, 2 + s) = side * arm_y * std::cos(d) / Ix;
+    G(1, 2 + s) = arm_x * std::sin(d) / Iy;
+    G(2, 2 + s) = -side * arm_y * std::sin(d) / Iz;
+    G(3, 2 + s) = std::cos(d) / m;
+  }
+  G(1, 4) = G(1, 5) = gp;
+  G(2, 4) = gy;
+  G(2, 5) = -gy;
+  return G;
+}
+
+TEST(Wls, AttitudeLoopSequencesMatchBruteForce) {
+  // Sequences shaped like the attitude loop: increments bounded by the
+  // actuator limits around a state u0 that follows the commands, tilts and
+  // elevons preferring neutral, input weights 1e-3..1, pseudo-controls up to a
+  // few hundred, each solve warm started from the previous one. Multipliers
+  // from the input weights are ~1e-6..1e-5 against terms ~1e10 (gamma 1e4) or
+  // ~1e14 (gamma 1e8, as in the PPRZ-units configuration); evaluated from u
+  // with a tolerance at their roundoff, 24 (gamma 1e4) and 149 (gamma 1e8) of
+  // the 900 solves each stopped with a bound that should have been released,
+  // at up to 53 and 1.6e5 times the optimal cost.
+  const double mt = 63 * M_PI / 180;
+  Vec6 umin, umax;
+  umin << -mt, -mt, 0, 0, -mt, -mt;
+  umax << mt, mt, 7.6, 7.6, mt, mt;
+  const double row_scale[3] = {0.1, 1, 3};
+  for (const double gamma : {1e4, 1e8}) {
+    std::mt19937_64 rng(5);
+    std::uniform_real_distribution<double> uni(0.0, 1.0);
+    std::normal_distribution<double> normal(0.0, 1.0);
+    int n = 0, bad = 0, max_iterations = 0;
+    long total_iterations = 0;
+    double worst_rel = 0;
+    for (int seq = 0; seq < 150; ++seq) {
+      Vec6 u0;
+      u0 << 2 * uni(rng) - 1, 2 * uni(rng) - 1, 0.5 + 5.5 * uni(rng), 0.5 + 5.5 * uni(rng),
+          2 * uni(rng) - 1, 2 * uni(rng) - 1;
+      const double wt = std::pow(10, -3 * uni(rng)), we = std::pow(10, -3 * uni(rng));
+      const double gp = 13 + 47 * uni(rng), gy = 15 + 25 * uni(rng);
+      const double sc = row_scale[rng() % 3];
+      const Eigen::Vector4d v0(100 * sc * normal(rng), 100 * sc * normal(rng), 50 * sc * normal(rng),
+                               5 * sc * normal(rng));
+      WlsResult<6> prev;
+      for (int step = 0; step < 6; ++step) {
+        Problem64 p;
+        p.G = AttitudeEffectiveness(u0, gp, gy);
+        p.v = v0 + Eigen::Vector4d(20 * normal(rng), 20 * normal(rng), 10 * normal(rng), normal(rng));
+        p.umin = umin - u0;
+        p.umax = umax - u0;
+        for (int j = 0; j < 6; ++j) {
+          const bool motor = j == 2 || j == 3;
+          p.up[j] = std::clamp(motor ? 0.0 : -u0[j], p.umin[j], p.umax[j]);
+        }
+        p.wv = kWv64;
+        p.wu << wt, wt, 0.001, 0.001, we, we;
+        p.gamma = gamma;
+        const WlsResult<6> r = SolveWls(p, 100, step > 0 ? &prev : nullptr);
+        ASSERT_TRUE(r.converged) << "gamma " << gamma << " sequence " << seq << " step " << step;
+        const double best = SolveBruteForce(p).cost;
+        const double rel = (Cost(p, r.u) - best) / best;
+        worst_rel = std::max(worst_rel, rel);
+        bad += rel > kCostRelTol;
+        EXPECT_LE(rel, kCostRelTol) << "gamma " << gamma << " sequence " << seq << " step " << step;
+        ++n;
+        total_iterations += r.iterations;
+        max_iterations = std::max(max_iterations, r.iterations);
+        prev = r;
+        const double noise[6] = {0.02, 0.02, 0.05, 0.05, 0.02, 0.02};
+        for (int j = 0; j < 6; ++j) {
+          u0[j] = std::clamp(u0[j] + 0.3 * r.u[j] + noise[j] * normal(rng), umin[j], umax[j]);
+        }
+      }
+    }
+    EXPECT_EQ(bad, 0) << "gamma " << gamma;
+    std::printf("[   stats  ] attitude-loop sequences, gamma %g: %d warm-started solves, worst relative cost "
+                "excess %.3g, iterations mean %.2f max %d\n",
+                gamma, n, worst_rel, double(total_iterations) / n, max_iterations);
+  }
+}
+
+TEST(Wls, ZeroMultipliersNeitherCycleNorStopEarly) {
+  // Degenerate problems: bounds placed exactly at the unconstrained minimiser
+  // of one to three inputs, so that their multipliers are zero up to roundoff,
+  // started from arbitrary guesses. Releasing on any negative value makes the
+  // solver add and drop such a bound until the iteration cap; a tolerance on
+  // the evaluation from u (roundoff ~|a_j| |A| |u|) instead hides genuinely
+  // negative multipliers of the other bounds (16 of these 600 stopped early).
+  std::mt19937_64 rng(14);
+  std::uniform_int_distribution<int> side(-1, 1), input(0, 5), count(1, 3);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  int max_iterations = 0;
+  for (int k = 0; k < 600; ++k) {
+    Problem64 p = RandomProblem<6, 4>(rng, kWv64, 0.0);
+    if (k % 3 == 1) p.gamma = 1e8;
+    if (k % 3 == 2) p.G.col(1) = p.G.col(0);  // two actuators with the same effect
+    Problem64 free_problem = p;
+    free_problem.umin.setConstant(-kInf);
+    free_problem.umax.setConstant(kInf);
+    const Vec6 u_free = SolveWls(free_problem).u;
+    for (int d = count(rng); d > 0; --d) {
+      const int j = input(rng);
+      if (side(rng) >= 0) {
+        p.umin[j] = u_free[j];
+        p.umax[j] = std::max(p.umax[j], u_free[j] + 0.5);
+      } else {
+        p.umax[j] = u_free[j];
+        p.umin[j] = std::min(p.umin[j], u_free[j] - 0.5);
+      }
+    }
+    WlsResult<6> guess;
+    for (int j = 0; j < 6; ++j) {
+      guess.u[j] = u_free[j] + 0.5 * normal(rng);
+      guess.active[j] = static_cast<int8_t>(side(rng));
+    }
+    const WlsResult<6> r = SolveWls(p, 100, &guess);
+    ASSERT_TRUE(r.converged) << "problem " << k;
+    const double best = SolveBruteForce(p).cost;
+    EXPECT_NEAR(Cost(p, r.u), best, kCostRelTol * best) << "problem " << k;
+    ExpectKkt(p, r);
+    max_iterations = std::max(max_iterations, r.iterations);
+  }
+  std::printf("[   stats  ] degenerate 6x4: 600 problems, iterations max %d\n", max_iterations);
+  EXPECT_LE(max_iterations, 30);
 }
 
 TEST(Wls, InfiniteBoundsMixedWithFinite) {
