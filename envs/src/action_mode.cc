@@ -42,7 +42,7 @@ double ScalePitch(float a, const GuidanceParams& g) {
 }
 
 void ControlClock::Configure(const SimConfig& config) {
-  every_ = std::max(1, static_cast<int>(std::lround(1.0 / (config.controller.indi.rate * config.sim.physics_dt))));
+  every_ = ControlEvery(config);
   k_ = 0;
 }
 

@@ -1371,7 +1371,7 @@ ImportResult Importer::Run() {
     // The controller runs every whole number of physics steps: a frequency that is no whole
     // fraction of the base's physics rate (512 Hz on 1 ms) takes the physics step with it.
     double& dt = res_.config.sim.physics_dt;
-    const double steps = 1.0 / (c.indi.rate * dt);
+    const double steps = PhysicsStepsPerControl(c.indi.rate, dt);
     if (std::isfinite(steps) && std::abs(steps - std::round(steps)) > 1e-9 * steps) {
       const double k = std::max(1.0, std::round(steps));
       const double old_dt = dt;

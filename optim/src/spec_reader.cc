@@ -291,10 +291,10 @@ ParameterSpace ReadParams(Reader& r, const toml::table& doc, const SimConfig& ba
       try {
         SimConfig cfg = SetOverrides(base, {{p.path, b}}, r.origin());
         for (const Violation& v : Violations(cfg, r.origin())) {
-          bool other = false;
+          bool other = false;  // a rule that links this field to another tuned one
           for (const auto& key : v.keys)
-            for (const auto& f : tuned) other = other || (v.rule && f != p.path && key.Names(f));
-          if (other) continue;
+            for (const auto& f : tuned) other = other || (f != p.path && key.Names(f));
+          if (v.rule && other) continue;
           const size_t colon = v.message.find(": ");
           why += (why.empty() ? "" : "; ") + (colon == std::string::npos ? v.message : v.message.substr(colon + 2));
         }

@@ -53,7 +53,6 @@ std::string Shortest(double v) {
   return s;
 }
 
-
 std::string Join(const std::vector<std::string>& path, std::string_view key) {
   std::string out;
   for (const auto& p : path) out += p + ".";
@@ -149,9 +148,8 @@ class TomlReader : public ParamVisitor {
     for (auto c : choices) rule += std::string(" ") + std::string(c);
     Error(spec.key, *n, rule);
   }
-  void Rule(bool holds, std::string_view keys, std::string_view rule) override {
-    if (!holds) pending_rules_.push_back(origin_ + ": " + InSection(path_) + std::string(keys) + ": " + std::string(rule));
-  }
+  // Rules are judged on the merged values afterwards (ValidateParams), not while reading.
+  void Rule(bool, std::string_view, std::string_view) override {}
 
   // After the visit: reports keys and tables that no field consumed.
   void CheckUnknown(const toml::table& t, const std::string& prefix) {
@@ -172,7 +170,6 @@ class TomlReader : public ParamVisitor {
     }
   }
   std::vector<std::string> errors_;
-  std::vector<std::string> pending_rules_;
 
  private:
   const toml::node* Find(std::string_view key) {

@@ -227,7 +227,7 @@ FlightResult RunFlight(const SimConfig& config, const Scenario& sc, std::uint64_
 
   FlightManager fm(cp, sc.plan);
   const double dt = config.sim.physics_dt;
-  const int ctrl_every = std::max(1, static_cast<int>(std::lround(1.0 / (cp.indi.rate * dt))));
+  const int ctrl_every = ControlEvery(config);
   const int log_every = opt.log_rate > 0 ? std::max(1, static_cast<int>(std::lround(1.0 / (opt.log_rate * dt)))) : 0;
   const double max_time = std::min(opt.max_time > 0 ? opt.max_time : sc.max_time, kMaxFlightTime);
   const std::int64_t max_steps = static_cast<std::int64_t>(std::ceil(max_time / dt));

@@ -67,7 +67,7 @@ void SimConfig::Visit(ParamVisitor& v) {
   // The controller runs every whole number of physics steps, and its filters, integrators and
   // references take dt = 1 / rate: a rate that is no whole fraction of the physics rate would
   // run it at another rate than it assumes.
-  const double steps = 1.0 / (controller.indi.rate * sim.physics_dt);
+  const double steps = PhysicsStepsPerControl(controller.indi.rate, sim.physics_dt);
   v.Rule(std::isfinite(steps) && steps >= 1.0 - 1e-9 && std::abs(steps - std::round(steps)) <= 1e-9 * steps,
          "controller.indi.rate, sim.physics_dt",
          "rate = " + ShortestDecimal(controller.indi.rate) + " Hz and physics_dt = " + ShortestDecimal(sim.physics_dt) +

@@ -3,6 +3,8 @@
 // the wind field, the sensors and their random streams.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -52,6 +54,14 @@ struct SimConfig {
   ControllerParams controller;  // the baseline controller (the plant ignores it)
   void Visit(ParamVisitor& v);
 };
+
+// Physics steps per control step, 1 / (rate physics_dt): a whole number >= 1 in a valid config
+// (SimConfig's rule), since the controller runs every that many steps and assumes dt = 1 / rate.
+inline double PhysicsStepsPerControl(double rate, double physics_dt) { return 1.0 / (rate * physics_dt); }
+// The same as the whole number the flight loops count by.
+inline int ControlEvery(const SimConfig& c) {
+  return std::max(1, static_cast<int>(std::lround(PhysicsStepsPerControl(c.controller.indi.rate, c.sim.physics_dt))));
+}
 
 struct InitialCondition {
   BodyState body;                  // rigid-body state
