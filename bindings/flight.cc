@@ -49,7 +49,9 @@ py::dict SummaryDict(const FlightSummary& S) {
                                    py::arg("climb_mean") = S.climb_error_mean,
                                    py::arg("descent_mean") = S.descent_error_mean,
                                    py::arg("climb_mean_3d") = S.climb_error3d_mean,
-                                   py::arg("descent_mean_3d") = S.descent_error3d_mean);
+                                   py::arg("descent_mean_3d") = S.descent_error3d_mean,
+                                   py::arg("climb_mean_est") = S.climb_error_est_mean,
+                                   py::arg("descent_mean_est") = S.descent_error_est_mean);
   d["pivot"] = py::dict(py::arg("handover_time_s") = S.handover_time,
                         py::arg("overshoot_deg") = S.takeoff_overshoot * kRadToDeg);
   d["landing"] = py::dict(py::arg("at_rest") = S.landed_at_rest, py::arg("final_speed") = S.final_speed,

@@ -442,7 +442,9 @@ def _print_summary(s):
     pe = s["position_error_m"]
     rows.append(("position error", f"mean {pe['mean']:.2f} m, rms {pe['rms']:.2f} m"))
     if pe["climb_mean"] or pe["descent_mean"]:
-        rows.append(("vertical legs", f"climb {pe['climb_mean']:.3f} m, descent {pe['descent_mean']:.3f} m"))
+        rows.append(("vertical legs", f"climb {pe['climb_mean']:.3f} m, descent {pe['descent_mean']:.3f} m "
+                                      f"from the path (autopilot's estimate: {pe['climb_mean_est']:.3f} / "
+                                      f"{pe['descent_mean_est']:.3f} m)"))
     if s["pivot"]["handover_time_s"] >= 0:
         rows.append(("pivot take-off", f"hand-over after {s['pivot']['handover_time_s']:.2f} s, "
                                        f"overshoot {s['pivot']['overshoot_deg']:.1f} deg"))

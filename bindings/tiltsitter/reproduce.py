@@ -778,9 +778,11 @@ class ClimbDescent(Experiment):
     paper_ref = "Sec. VI, Fig. 12"
     figures = ("climb_descent_faces.png", "climb_descent.png")
     description = ("Scenario climb_descent: 8 m climb and descent at 1 m/s in the north_4 wind (4 m/s from the "
-                   "north, light turbulence). Error = mean horizontal distance from the vertical path while the "
-                   "climb / descent leg is active (the paper's 'distance MAE'), averaged over seeds; a flight that "
-                   "crashes contributes its descent until the crash.")
+                   "north, light turbulence). Error = mean horizontal distance of the autopilot's position estimate "
+                   "from the vertical path while the climb / descent leg is active (the paper's 'distance MAE', "
+                   "which its flight log gives on the same estimate: GPS, no external tracking; metrics.json "
+                   "has the true position's too), averaged over seeds; a flight that crashes contributes its "
+                   "descent until the crash.")
 
     def seeds(self):
         return [1, 2] if self.quick else [1, 2, 3, 4, 5]
@@ -868,9 +870,14 @@ class ClimbDescent(Experiment):
         by_face = {face: {v: [results[Flight(sc, v, "north_4", s).key] for s in self.seeds()] for v in ("tre", "e")}
                    for face, sc in self.HEADINGS}
         rs = by_face["belly"]
-        err = {v: {k: _mean([r["summary"]["position_error_m"][f"{k}_mean"] for r in rs[v]
-                             if r["summary"]["position_error_m"][f"{k}_mean"] > 0]) for k in ("climb", "descent")}
-               for v in rs}
+        # The paper's errors come from its flight logs: an outdoor flight with an M9N GPS and no
+        # external tracking records only the autopilot's position estimate, so the rows take the
+        # error on that estimate; the true position's is kept beside it.
+        def errors(key):
+            return {v: {k: _mean([r["summary"]["position_error_m"][f"{k}_mean{key}"] for r in rs[v]
+                                  if r["summary"]["position_error_m"][f"{k}_mean{key}"] > 0])
+                        for k in ("climb", "descent")} for v in rs}
+        err, err_true = errors("_est"), errors("")
         # Elevon saturation during the descent leg (leg 3 of climb_descent), in flight, and which
         # limit: the share of the saturated steps with the saturated elevons' mean deflection
         # below zero (downward; positive is trailing edge up, as in the paper).
@@ -886,8 +893,8 @@ class ClimbDescent(Experiment):
                 "tre_completed": sum(r["summary"]["success"] for r in per["tre"]),
                 "e_descent_saturation": sat[face]["e"][0], "e_descent_saturation_downward_share": sat[face]["e"][1],
                 "tre_descent_saturation": sat[face]["tre"][0],
-                "e_descent_error_m": _mean([r["summary"]["position_error_m"]["descent_mean"] for r in per["e"]
-                                            if r["summary"]["position_error_m"]["descent_mean"] > 0]),
+                "e_descent_error_m": _mean([r["summary"]["position_error_m"]["descent_mean_est"] for r in per["e"]
+                                            if r["summary"]["position_error_m"]["descent_mean_est"] > 0]),
             }
         done = {v: sum(r["summary"]["success"] for r in rs[v]) for v in rs}
         # Seeds whose flight reached the descent leg (a crash in the climb or the hover leaves none).
@@ -980,9 +987,10 @@ class ClimbDescent(Experiment):
         else:
             e_descent_why = ("the model's E-tailsitter completes every descent it reaches but strays further than "
                             "the flight test's" + (f"; {steady_txt}" if steady_txt else "") + ".")
-        better = ("the simulated aircraft tracks the vertical path better than the flight test: our error is "
-                  "measured on the true position while the paper's includes its GPS error, and the north_4 "
-                  "turbulence (sigma_u 0.4 m/s) is an estimate, not a measured value.")
+        better = ("the simulated aircraft tracks the vertical path better than the flight test (on the true "
+                  "position: TRE " + " / ".join(f"{err_true['tre'][k]:.3f}" for k in ("climb", "descent"))
+                  + " m, E " + " / ".join(f"{err_true['e'][k]:.3f}" for k in ("climb", "descent"))
+                  + " m in the climb / descent).")
         e_weak = "its hover elevon effectiveness is half the flight-test value (docs/model.md)."
         e_lost = (f"the model's E-tailsitter crashes before the descent on {n - reached['e']}/{n} seeds: "
                   + e_weak)
@@ -1036,7 +1044,8 @@ class ClimbDescent(Experiment):
                 INFO),
         ]
         figs = [self._plot(rs, out), self._plot_faces(by_face, out)]
-        data = {"error_m": err, "descent_elevon_saturation": desc_sat, "completed": done, "seeds": self.seeds(),
+        data = {"error_m": err, "error_m_true_position": err_true, "descent_elevon_saturation": desc_sat,
+                "completed": done, "seeds": self.seeds(),
                 "e_elevon_travel_used": {"climb": _mean(travel[1]), "hover_at_top": _mean(travel[2])},
                 "e_mean_elevon_deg": {"climb": _mean(mean_elevon[1]), "hover_at_top": _mean(mean_elevon[2]),
                                       "descent": _mean(mean_elevon[3])},
@@ -1127,8 +1136,11 @@ class ClimbDescent(Experiment):
                                    + ("" if rs[v][0]["summary"]["success"] else
                                       f", {rs[v][0]['summary']['failure']}") + ")")
             axes[0, col].legend(fontsize=8, loc="upper left")
-            axes[1, col].plot(t, dev, color="tab:purple")
+            axes[1, col].plot(t, dev, color="tab:purple", label="true position")
+            axes[1, col].plot(t, np.hypot(log["ins_N"], log["ins_E"]), color="tab:gray", lw=0.8,
+                              label="autopilot's estimate (the rows' error)")
             axes[1, col].set_ylabel("horizontal distance\nfrom the path [m]")
+            axes[1, col].legend(fontsize=8, loc="upper left")
             axes[2, col].plot(t, np.degrees(log["act_elevon_L"]), label="elevon L")
             axes[2, col].plot(t, np.degrees(log["act_elevon_R"]), label="elevon R")
             axes[2, col].plot(t, np.degrees(log["act_tilt_L"]), lw=0.8, label="tilt L")

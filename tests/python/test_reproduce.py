@@ -91,6 +91,7 @@ def test_climb_descent_qualitative(quick):
     _, _, m = quick
     d = m["experiments"]["climb_descent"]["data"]
     assert d["error_m"]["tre"]["descent"] < d["error_m"]["e"]["descent"]  # TRE wins the descent
+    assert d["error_m_true_position"]["tre"]["descent"] < d["error_m_true_position"]["e"]["descent"]
     assert d["descent_elevon_saturation"]["e"] > 0.0                    # E saturates its elevons
     assert d["descent_elevon_saturation"]["tre"] == 0.0                  # TRE does not
     rows = rows_of(m, "climb_descent")
@@ -103,6 +104,34 @@ def test_climb_descent_qualitative(quick):
     assert f["back"]["e_descent_saturation_downward_share"] > 0.5
     assert f["span"]["e_descent_saturation"] < f["belly"]["e_descent_saturation"]
     assert all(v["tre_descent_saturation"] == 0.0 for v in f.values())
+
+
+def test_vertical_leg_errors_are_the_logs_distances_of_the_true_and_the_estimated_position():
+    # The summary's climb / descent errors, recomputed from a log of every control step: the
+    # horizontal distance from the leg's vertical line (x = y = 0 here) of the true position
+    # (climb_mean, descent_mean) and of the autopilot's estimate (the *_est keys, which the report's
+    # paper rows use: a flight test's log has no other position). The two must differ: the estimate
+    # carries the GPS's error.
+    import math
+    import tomllib
+    from tiltsitter import load_config
+    from tiltsitter._core import run_flight
+    cfg = load_config(None, "north_4")
+    values = tomllib.loads(cfg.to_toml())
+    dt = values["sim"]["physics_dt"]
+    every = round(1.0 / (values["controller"]["indi"]["rate"] * dt))
+    res = run_flight(cfg, "climb_descent", 1, log_rate=1.0 / dt)
+    log = {k: np.asarray(v) for k, v in res["log"].items()}
+    pe = res["summary"]["position_error_m"]
+    control = (np.arange(len(log["t"])) % every == 0) & (log["phase"] == rp.PHASE_FLIGHT)
+    for leg, key in ((1, "climb"), (3, "descent")):
+        m = control & (log["leg"] == leg)
+        assert m.sum() > 1000
+        true = math.fsum(np.hypot(log["p_N"][m], log["p_E"][m])) / m.sum()
+        est = math.fsum(np.hypot(log["ins_N"][m], log["ins_E"][m])) / m.sum()
+        assert pe[f"{key}_mean"] == pytest.approx(true, rel=1e-12)
+        assert pe[f"{key}_mean_est"] == pytest.approx(est, rel=1e-12)
+        assert abs(est - true) > 0.01
 
 
 def test_hover_elevon_effectiveness_is_the_models(tmp_path):

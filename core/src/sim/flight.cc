@@ -243,6 +243,7 @@ FlightResult RunFlight(const SimConfig& config, const Scenario& sc, std::uint64_
   double err_sum = 0, err_sq = 0;
   std::int64_t err_n = 0;
   double climb_sum = 0, descent_sum = 0, climb3_sum = 0, descent3_sum = 0;
+  double climb_est_sum = 0, descent_est_sum = 0;
   std::int64_t climb_n = 0, descent_n = 0;
   std::vector<double> cruise;
   double pivot_start = -1, handover_t = -1, overshoot = 0;
@@ -325,6 +326,9 @@ FlightResult RunFlight(const SimConfig& config, const Scenario& sc, std::uint64_
           const bool up = leg->name.find("climb") != std::string::npos;
           (up ? climb_sum : descent_sum) += eh;
           (up ? climb3_sum : descent3_sum) += e3;
+          const Eigen::Vector3d& p_est = fm.guidance().ins().p_W();
+          (up ? climb_est_sum : descent_est_sum) +=
+              std::hypot(p_est.x() - leg->target_W.x(), p_est.y() - leg->target_W.y());
           (up ? climb_n : descent_n) += 1;
         }
         const EulerZXY e_true = EulerZXYFromQuat(sim.state().q_WB);
@@ -537,10 +541,12 @@ FlightResult RunFlight(const SimConfig& config, const Scenario& sc, std::uint64_
   if (climb_n > 0) {
     S.climb_error_mean = climb_sum / climb_n;
     S.climb_error3d_mean = climb3_sum / climb_n;
+    S.climb_error_est_mean = climb_est_sum / climb_n;
   }
   if (descent_n > 0) {
     S.descent_error_mean = descent_sum / descent_n;
     S.descent_error3d_mean = descent3_sum / descent_n;
+    S.descent_error_est_mean = descent_est_sum / descent_n;
   }
   S.handover_time = (handover_t >= 0 && pivot_start >= 0) ? handover_t - pivot_start : -1;
   S.takeoff_overshoot = pivot_start >= 0 ? std::max(0.0, overshoot) : 0.0;

@@ -103,6 +103,10 @@ struct FlightSummary {
   // Vertical legs: mean horizontal distance from the vertical path (m).
   double climb_error_mean = 0, descent_error_mean = 0;
   double climb_error3d_mean = 0, descent_error3d_mean = 0;
+  // The same horizontal distance for the autopilot's position estimate (the guidance's INS, from
+  // GPS and accelerometers), which is what a flight log records: an outdoor flight test has no
+  // other position to compute its error from.
+  double climb_error_est_mean = 0, descent_error_est_mean = 0;
   // Pivot take-off.
   double handover_time = -1;         // s after the pivot started, -1: none
   double takeoff_overshoot = 0;      // rad, largest pitch past the take-off target (after the hand-over: past the attitude reference where it leans further) from pivot start to 0.5 s after hand-over
