@@ -470,9 +470,10 @@ def cmd_airframe(args):
     text = cfg.to_toml("# TRE-tailsitter airframe (tiltsitter); units and sources on every line.")
     if args.write is not None:
         from ._core import write_file_atomic
-        from .export import _check_output
-        write_file_atomic(str(_check_output(args.write, "--write")), text)
-        print(f"wrote {args.write}")
+        from .export import _check_output, _status_stream
+        out = _check_output(args.write, "--write")
+        write_file_atomic(str(out), text)
+        print(f"wrote {args.write}", file=_status_stream(out))
     else:
         sys.stdout.write(text)
     return 0

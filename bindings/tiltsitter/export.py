@@ -28,6 +28,18 @@ def _read_text(path, what):
         raise ValueError(f"{path}: not UTF-8 text (byte {e.start})")
 
 
+def _status_stream(out):
+    """Where a command's status lines go: stdout, unless the output written is stdout's own file
+    (`-o /dev/stdout`, into a pipe, a terminal or `>> log`): then stderr, so that they do not end
+    up in the output."""
+    try:
+        if os.path.samestat(os.stat(out), os.fstat(sys.stdout.fileno())):
+            return sys.stderr
+    except (OSError, ValueError, AttributeError):  # no stdout file (closed, replaced by a test)
+        pass
+    return sys.stdout
+
+
 def _check_output(path, flag="-o"):
     if not str(path):
         raise ValueError(f"{flag} = '': is empty: must name a file")
@@ -106,12 +118,13 @@ def cmd_export(args):
         changes = None
     write_file_atomic(str(out), text)
     source = params or "the embedded default parameters"
+    status = _status_stream(out)
     if changes is None:
-        print(f"wrote {out} ({args.format}) from {source}")
+        print(f"wrote {out} ({args.format}) from {source}", file=status)
     else:
-        print(f"merged {source} into {args.airframe} -> {out}: {len(changes)} change(s)")
+        print(f"merged {source} into {args.airframe} -> {out}: {len(changes)} change(s)", file=status)
         for c in changes:
-            print(f"  {c}")
+            print(f"  {c}", file=status)
         for n in notes:
             print(f"note: {n}", file=sys.stderr)
     return 0
@@ -130,9 +143,10 @@ def cmd_import_airframe(args):
               + (f"those of {args.params}." if args.params else "the embedded defaults.")]
     header += [f"# note: {n}" for n in notes]
     write_file_atomic(str(out), cfg.to_toml("\n".join(header)))
-    print(f"wrote {out}: {len(imported)} values imported from {args.airframe}")
+    status = _status_stream(out)
+    print(f"wrote {out}: {len(imported)} values imported from {args.airframe}", file=status)
     for n in notes:
-        print(f"  note: {n}")
+        print(f"  note: {n}", file=status)
     return 0
 
 

@@ -299,6 +299,29 @@ def test_export_writes_into_a_fifo_instead_of_replacing_it(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["pipe"]
 
 
+@pytest.mark.parametrize("name", ["/dev/stdout", "/dev/fd/1", "/proc/self/fd/1"])
+def test_export_to_stdout_writes_the_open_descriptor(tmp_path, name):
+    """-o /dev/stdout (and the links behind it) writes to the descriptor the shell set up: into a
+    pipe (the link reads 'pipe:[N]', which was taken as a relative path: exit 1, nothing written),
+    and appended to a file opened for appending (a temporary file was renamed over it: what the
+    file held was lost). The status line goes to stderr, not into the output."""
+    expected_file = tmp_path / "ref.xml"
+    assert run("export", "-o", str(expected_file)).returncode == 0
+    expected = expected_file.read_text()
+    r = run("export", "-o", name)  # stdout is a pipe
+    assert r.returncode == 0, r.stderr
+    assert r.stdout == expected
+    assert f"wrote {name}" in r.stderr
+    log = tmp_path / "log.txt"
+    log.write_text("kept\n")
+    with open(log, "a") as f:
+        r = subprocess.run([sys.executable, "-m", "tiltsitter", "export", "-o", name], stdout=f,
+                           stderr=subprocess.PIPE, text=True)
+    assert r.returncode == 0, r.stderr
+    assert log.read_text() == "kept\n" + expected
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["log.txt", "ref.xml"]
+
+
 def test_export_onto_a_symbolic_link_writes_the_file_it_names(tmp_path):
     """-o through a symbolic link replaces the file the link names and keeps the link (the rename
     used to replace the link itself with a regular file, leaving its target stale)."""

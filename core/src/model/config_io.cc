@@ -570,6 +570,40 @@ std::vector<FlatField> Flatten(VisitFn root) {
 
 namespace {
 
+// The descriptor number when `link` is one of this process's descriptor links
+// (/proc/self/fd/N, /proc/<pid>/fd/N, /proc/thread-self/fd/N, which /dev/fd/N and
+// /dev/stdout lead to), else -1.
+int OwnDescriptorLink(const std::filesystem::path& link) {
+  std::error_code ec;
+  const std::filesystem::path dir = std::filesystem::canonical(link.parent_path(), ec);
+  if (ec) return -1;
+  const std::string d = dir.string(), pid = "/proc/" + std::to_string(::getpid());
+  const bool own = d == pid + "/fd" ||
+                   (d.rfind(pid + "/task/", 0) == 0 && d.size() > 3 && d.compare(d.size() - 3, 3, "/fd") == 0);
+  if (!own) return -1;
+  const std::string name = link.filename().string();
+  int fd = -1;
+  const auto r = std::from_chars(name.data(), name.data() + name.size(), fd);
+  return r.ec == std::errc() && r.ptr == name.data() + name.size() && fd >= 0 ? fd : -1;
+}
+
+// Writes all of `content` to the open descriptor `fd` at its own offset (an append stays an
+// append); false (errno set) on failure.
+bool WriteToDescriptor(int fd, const std::string& content) {
+  const char* p = content.data();
+  std::size_t left = content.size();
+  while (left > 0) {
+    const ssize_t n = ::write(fd, p, left);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      return false;
+    }
+    p += n;
+    left -= static_cast<std::size_t>(n);
+  }
+  return true;
+}
+
 // Writes `content` to `path` (created or truncated); false (errno set) on failure.
 bool WriteAll(const std::string& path, const std::string& content) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
@@ -612,9 +646,19 @@ void WriteFileAtomic(const std::string& path, const std::string& content) {
   // A symbolic link is written through: the file it names is replaced and the link kept
   // (renaming over the link itself would turn it into a regular file).
   // A dangling link creates the file it names.
+  // A link to one of this process's open descriptors (/dev/stdout, /dev/fd/N, /proc/self/fd/N)
+  // names the open file itself, not a path (a pipe's reads "pipe:[N]"; a redirected file's is
+  // open in its own mode): the text is written to the descriptor, so `-o /dev/stdout | ...`
+  // and `-o /dev/stdout >> log` do what the shell set up.
   std::filesystem::path target = path;
   for (int hops = 0; std::filesystem::is_symlink(std::filesystem::symlink_status(target, ec)); ++hops) {
     if (hops == 40) throw ConfigError(path + ": too many levels of symbolic links");
+    if (const int fd = OwnDescriptorLink(target); fd >= 0) {
+      if (!WriteToDescriptor(fd, content))
+        throw ConfigError(path + ": cannot write to the open file descriptor " + std::to_string(fd) + " (" +
+                          std::strerror(errno) + ")");
+      return;
+    }
     const std::filesystem::path next = std::filesystem::read_symlink(target, ec);
     if (ec) throw ConfigError(path + ": cannot read the symbolic link (" + ec.message() + ")");
     target = next.is_absolute() ? next : target.parent_path() / next;
