@@ -7,6 +7,9 @@ cd "$(dirname "$0")/.."
 
 APT_PACKAGES=(build-essential pkg-config libbullet-dev libeigen3-dev libnlopt-cxx-dev
               libtomlplusplus-dev libgtest-dev libgmock-dev libbenchmark-dev libxml2-utils libpugixml-dev)
+# With --tests: the locale sources, for the test that the airframe import does not follow a
+# process locale with a decimal comma (it compiles de_DE into a temporary directory).
+[ "${1:-}" = "--tests" ] && APT_PACKAGES+=(locales)
 missing=()
 for p in "${APT_PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

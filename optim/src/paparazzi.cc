@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cctype>
 #include <charconv>
+#include <clocale>
+#include <locale.h>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -29,11 +31,20 @@ namespace {
 // Values computed by a unit conversion are rounded to 15 significant digits:
 // every double prints back to them, so a converted value reads "1.5" and not
 // "1.4999999999999998", in both directions (export and import).
+// The C locale, for parsing numbers as C writes them whatever the process's locale is.
+locale_t CLocale() {
+  static const locale_t c = ::newlocale(LC_ALL_MASK, "C", static_cast<locale_t>(nullptr));
+  return c;
+}
+
 double Round15(double v) {
   if (!std::isfinite(v) || v == 0.0) return v == 0.0 ? 0.0 : v;
+  // to_chars / from_chars: the C locale's decimal separator whatever the process's locale is.
   char buf[40];
-  std::snprintf(buf, sizeof buf, "%.15g", v);
-  return std::strtod(buf, nullptr);
+  const auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, 15);
+  double out = v;
+  std::from_chars(buf, r.ptr, out);
+  return out;
 }
 
 // An imported value computed from the file (a reciprocal, a product with the servo mapping, a
@@ -681,8 +692,10 @@ bool ParseNumbers(const std::string& raw, std::vector<double>& out, bool& is_arr
       why = "has an empty element";
       return false;
     }
+    // strtod in the C locale, not the process's: a '.' is the decimal point whatever locale the
+    // program that links this has set (under a German locale "0.5" was not a number).
     char* end = nullptr;
-    const double v = std::strtod(tok.c_str(), &end);
+    const double v = ::strtod_l(tok.c_str(), &end, CLocale());
     if (end != tok.c_str() + tok.size()) {
       why = "'" + tok + "' is not a number";
       return false;

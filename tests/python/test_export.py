@@ -430,3 +430,41 @@ def test_name_is_refused_where_it_would_be_ignored(tmp_path, monkeypatch, capsys
     assert cli.main(["export", "--airframe", str(xml), "-o", str(xml)]) == 0  # without --name: fine
     assert cli.main(["export", "--name", "", "-o", "o.xml"]) == 1
     assert "--name = '': the airframe name must be 1 to 64" in capsys.readouterr().err
+
+
+@pytest.fixture(scope="module")
+def comma_locale(tmp_path_factory):
+    """LOCPATH and name of a locale whose decimal separator is ',' (de_DE, compiled from the
+    `locales` package's source into a temporary directory; scripts/setup.sh --tests installs it)."""
+    if shutil.which("localedef") is None or not Path("/usr/share/i18n/locales/de_DE").is_file():
+        pytest.skip("no localedef / de_DE locale source (Debian package 'locales')")
+    where = tmp_path_factory.mktemp("locale")
+    r = subprocess.run(["localedef", "-i", "de_DE", "-f", "UTF-8", str(where / "de_DE.UTF-8")],
+                       capture_output=True, text=True)
+    if not (where / "de_DE.UTF-8").exists():
+        pytest.skip(f"localedef failed: {r.stderr.strip()}")
+    return str(where), "de_DE.UTF-8"
+
+
+def test_import_and_export_do_not_depend_on_the_process_locale(tmp_path, comma_locale):
+    """A program that sets a locale with a decimal comma (python's locale.setlocale, a C++ host
+    of tiltsitter::optim) used to read every '0.5' of an airframe as not a number (strtod follows
+    the process's locale); the import and the export are the same bytes as in the C locale."""
+    import os
+    locpath, name = comma_locale
+    src = tmp_path / "default.xml"
+    assert run("export", "-o", str(src)).returncode == 0
+    script = ("import locale, sys\n"
+              "locale.setlocale(locale.LC_ALL, '')\n"
+              "assert locale.localeconv()['decimal_point'] == sys.argv[1], locale.localeconv()\n"
+              "from tiltsitter.cli import main\n"
+              "sys.exit(main(sys.argv[2:]))\n")
+    env = dict(os.environ, LOCPATH=locpath, LC_ALL=name)
+    outs = {}
+    for tag, sep, e in (("c", ".", dict(os.environ, LC_ALL="C")), ("comma", ",", env)):
+        toml, xml = tmp_path / f"{tag}.toml", tmp_path / f"{tag}.xml"
+        for args in (["import-airframe", str(src), "-o", str(toml)], ["export", str(toml), "-o", str(xml)]):
+            r = subprocess.run([sys.executable, "-c", script, sep, *args], capture_output=True, text=True, env=e)
+            assert r.returncode == 0, r.stderr
+        outs[tag] = (toml.read_text().replace(str(toml), "T"), xml.read_text())
+    assert outs["comma"] == outs["c"]
