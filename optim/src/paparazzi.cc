@@ -347,7 +347,6 @@ std::vector<FirmwareDefine> ComputeDefines(const SimConfig& cfg_in) {
   out.push_back(Def("GUIDANCE_INDI_POS_GAINZ", kGuidSec, "", {g.pos_gainz}, false, "1/s"));
   out.push_back(Def("GUIDANCE_INDI_SPEED_GAINZ", kGuidSec, "", {g.speed_gainz}, false, "1/s"));
   out.push_back(Def("GUIDANCE_INDI_MAX_AIRSPEED", kGuidSec, "", {g.max_airspeed}, false, "m/s"));
-  out.push_back(Def("GUIDANCE_INDI_PITCH_LIFT_EFF", kGuidSec, "", {g.pitch_lift_eff}, false, "(m/s^2)/rad/(m/s)^2"));
   out.push_back(Def("GUIDANCE_INDI_FILTER_CUTOFF", kGuidSec, "", {g.accel_cutoff}, false, "Hz"));
   out.push_back(Def("GUIDANCE_INDI_HYBRID_WLS_PRIORITIES", kGuidSec, "", {g.wv[0], g.wv[1], g.wv[2]}, true,
                     "guidance WLS priorities (north, east, down)"));
@@ -1471,7 +1470,6 @@ ImportResult Importer::Run() {
   Set("GUIDANCE_INDI_POS_GAINZ", g.pos_gainz, "controller.guidance.pos_gainz");
   Set("GUIDANCE_INDI_SPEED_GAINZ", g.speed_gainz, "controller.guidance.speed_gainz");
   Set("GUIDANCE_INDI_MAX_AIRSPEED", g.max_airspeed, "controller.guidance.max_airspeed", true);
-  Set("GUIDANCE_INDI_PITCH_LIFT_EFF", g.pitch_lift_eff, "controller.guidance.pitch_lift_eff");
   Set("GUIDANCE_INDI_FILTER_CUTOFF", g.accel_cutoff, "controller.guidance.accel_cutoff", true);
   Set("FWD_SIDESLIP_GAIN", g.fwd_sideslip_gain, "controller.guidance.fwd_sideslip_gain");
   if (auto v = Get("GUIDANCE_INDI_HYBRID_WLS_PRIORITIES", 3)) {

@@ -367,9 +367,14 @@ TEST(Paparazzi, ExportOfTheImportedReferenceReproducesItsSupportedDefines) {
       {"CTRL_EFF_CALC_PITCH_EFF_AT_60", {2.5}}, {"CTRL_EFF_CALC_YAW_EFF_AT_60", {3.0}},
       {"GUIDANCE_INDI_POS_GAIN", {0.6}}, {"GUIDANCE_INDI_SPEED_GAINZ", {2.8}},
       {"GUIDANCE_INDI_MAX_AIRSPEED", {16}},
-      {"GUIDANCE_INDI_PITCH_LIFT_EFF", {0.12}}, {"GUIDANCE_INDI_FILTER_CUTOFF", {1.0}},
+      {"GUIDANCE_INDI_FILTER_CUTOFF", {1.0}},
       {"FWD_SIDESLIP_GAIN", {0.06}}, {"NAV_CLIMB_VSPEED", {1.5}}, {"NAV_DESCEND_VSPEED", {-0.8}},
       {"PERIODIC_FREQUENCY", {500}}};
+  // Defines whose firmware meaning is not the simulator's parameter of a similar name are not
+  // written (docs/paparazzi.md): the lift derivative's form differs (eff V^2 against the firmware's
+  // (V - 8.5) eff 180/pi), the heading gain is another quantity.
+  EXPECT_FALSE(d.count("GUIDANCE_INDI_PITCH_LIFT_EFF"));
+  EXPECT_FALSE(d.count("GUIDANCE_INDI_HEADING_BANK_GAIN"));
   for (const auto& [name, v] : ref) {
     ASSERT_TRUE(d.count(name)) << name;
     ASSERT_EQ(d.at(name).size(), v.size()) << name;

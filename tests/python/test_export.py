@@ -468,3 +468,25 @@ def test_import_and_export_do_not_depend_on_the_process_locale(tmp_path, comma_l
             assert r.returncode == 0, r.stderr
         outs[tag] = (toml.read_text().replace(str(toml), "T"), xml.read_text())
     assert outs["comma"] == outs["c"]
+
+
+@needs_ref
+def test_pitch_lift_eff_is_neither_read_nor_written(tmp_path):
+    """GUIDANCE_INDI_PITCH_LIFT_EFF of the reference airframe's firmware is used as (V - 8.5) eff
+    180/pi, the simulator's pitch_lift_eff as eff V^2: the import does not set the parameter from
+    it and a merge leaves the file's define as it is (both were 1:1)."""
+    xml = tmp_path / "ref.xml"
+    text = REF_XML.read_text()
+    assert text.count('name="GUIDANCE_INDI_PITCH_LIFT_EFF" value="0.12"') == 1
+    xml.write_text(text.replace('name="GUIDANCE_INDI_PITCH_LIFT_EFF" value="0.12"',
+                                'name="GUIDANCE_INDI_PITCH_LIFT_EFF" value="0.5"'))
+    out = tmp_path / "imp.toml"
+    r = run("import-airframe", str(xml), "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    assert fields(str(out))["controller.guidance.pitch_lift_eff"] == fields()["controller.guidance.pitch_lift_eff"]
+    p = tmp_path / "p.toml"
+    p.write_text("[controller.guidance]\npitch_lift_eff = 0.2\n")
+    merged = tmp_path / "merged.xml"
+    r = run("export", str(p), "--airframe", str(xml), "-o", str(merged))
+    assert r.returncode == 0, r.stderr
+    assert 'name="GUIDANCE_INDI_PITCH_LIFT_EFF" value="0.5"' in merged.read_text()

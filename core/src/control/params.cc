@@ -88,7 +88,9 @@ void GuidanceParams::Visit(ParamVisitor& v) {
   v.Real(Spec("max_speed_hover", "m/s", "estimate", "speed setpoint limit in position holds", Range::Positive()),
          max_speed_hover);
   v.Real(Spec("max_vz", "m/s", "estimate", "vertical speed setpoint limit", Range::Positive()), max_vz);
-  v.Real(Spec("pitch_lift_eff", "1/m", "airframe", "PITCH_LIFT_EFF: lift accel per rad pitch per (m/s)^2",
+  v.Real(Spec("pitch_lift_eff", "1/m", "airframe",
+              "lift accel per rad pitch per (m/s)^2 (the reference airframe's PITCH_LIFT_EFF number in the "
+              "simulator's form eff V^2, not the firmware's; not exported, docs/paparazzi.md)",
               Range::NonNegative()), pitch_lift_eff);
   v.Real(Spec("accel_cutoff", "Hz", "airframe", "accelerometer Butterworth cutoff (FILTER_CUTOFF)",
               Range::Positive()), accel_cutoff);
