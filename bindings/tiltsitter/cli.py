@@ -534,6 +534,24 @@ def build_parser():
     return p
 
 
+def _refuse_undecodable(parser, args):
+    """A command-line value (a file or directory name) that is not valid UTF-8 is refused, naming
+    the option: the engine takes names as UTF-8 text (such bytes reach python as surrogates,
+    which the bindings cannot pass on)."""
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices[args.command]
+    names = {a.dest: a.option_strings[0] if a.option_strings else (a.metavar or a.dest.upper())
+             for a in sub._actions}
+    for dest, value in vars(args).items():
+        for v in value if isinstance(value, (list, tuple)) else (value,):
+            text = os.fspath(v) if isinstance(v, (str, os.PathLike)) else None
+            if isinstance(text, str):
+                try:
+                    text.encode("utf-8")
+                except UnicodeEncodeError:
+                    raise UserError(f"{names.get(dest, dest)} = {text!r}: is not valid UTF-8; the names of "
+                                    "files and directories given to tiltsitter must be (rename it)") from None
+
+
 def _exit_on_sigterm():
     """SIGTERM (a job scheduler, `kill`) unwinds like Ctrl-C, so no partial output is left."""
     import signal
@@ -542,14 +560,16 @@ def _exit_on_sigterm():
 
 
 def main(argv=None):
+    parser = build_parser()
     try:
-        args = build_parser().parse_args(argv)
+        args = parser.parse_args(argv)
     except RepeatedOption as e:
         print(f"{e.prog}: error: {e}", file=sys.stderr)
         return 1
     args.__dict__.pop(_GIVEN, None)
     _exit_on_sigterm()
     try:
+        _refuse_undecodable(parser, args)
         return args.func(args)
     except (UserError, ConfigError, ValueError) as e:
         print(f"tiltsitter {args.command}: error: {e}", file=sys.stderr)

@@ -26,6 +26,8 @@ def _read_text(path, what):
         return p.read_bytes().decode("utf-8")
     except UnicodeDecodeError as e:
         raise ValueError(f"{path}: not UTF-8 text (byte {e.start})")
+    except OSError as e:  # a read error names no file by itself
+        raise ValueError(f"{what} = {str(path)!r}: cannot read ({e.strerror or e})") from None
 
 
 def _status_stream(out):

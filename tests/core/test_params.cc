@@ -2,7 +2,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
+
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "tiltsitter/model/airframe.h"
 #include "tiltsitter/model/config_io.h"
@@ -296,6 +300,34 @@ TEST(Params, WriteThenLoadRoundTrips) {
   LoadToml(text, "roundtrip.toml", d);
   EXPECT_EQ(d.airframe.mass.mass, c.airframe.mass.mass);  // shortest round-trip text: exact
   EXPECT_NEAR(d.airframe.actuators.max_elevon, 0.7, 1e-15);
+}
+
+// Files are read only when regular: a FIFO blocked the read until a writer came (a sweep's or a
+// targets file's `base` naming one hung the command), /dev/null was a file of defaults; and a
+// read error was taken for the end of the file (/proc/self/mem read as empty, so defaults).
+TEST(Params, ReadTextFileRefusesSpecialFilesAndReportsReadErrors) {
+  const std::string fifo = (std::filesystem::temp_directory_path() /
+                            ("tiltsitter_fifo_" + std::to_string(::getpid()))).string();
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  auto message = [](const std::string& path) {
+    try {
+      ReadTextFile(path);
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("read");
+  };
+  EXPECT_EQ(message(fifo), fifo + ": is a named pipe (FIFO), not a regular file");
+  std::filesystem::remove(fifo);
+  EXPECT_EQ(message("/dev/null"), "/dev/null: is a character device, not a regular file");
+  EXPECT_EQ(message("/proc/self/mem"), "/proc/self/mem: cannot read file (Input/output error)");
+  const std::string regular = (std::filesystem::temp_directory_path() /
+                               ("tiltsitter_text_" + std::to_string(::getpid()))).string();
+  std::string big(200000, 'x');
+  big += "end";
+  { std::ofstream(regular, std::ios::binary) << big; }
+  EXPECT_EQ(ReadTextFile(regular), big);  // beyond one read's buffer
+  std::filesystem::remove(regular);
 }
 
 }  // namespace

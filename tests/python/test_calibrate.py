@@ -202,3 +202,24 @@ def test_shipped_modeling_targets_are_generated_from_the_targets_module():
     assert hover == [(a, r, v) for a, r, v, _ in targets.HOVER]
     g25, g35 = targets.elevon_schedule(math.radians(targets.FORWARD_PITCH_DEG), targets.FORWARD_AIRSPEED)
     assert [t["value"] for t in spec.targets if t["airspeed"] > 0] == [g25, g35]
+
+
+@pytest.mark.parametrize("kind", ["fifo", "/dev/null", "/proc/self/mem"])
+def test_a_base_that_is_not_a_readable_regular_file_is_refused(tmp_path, kind):
+    """[fit] base naming a FIFO hung the command (the read waited for a writer), /dev/null was
+    read as a file of defaults, and a read error (/proc/self/mem) as an empty file."""
+    import os
+    if kind == "fifo":
+        base = tmp_path / "pipe"
+        os.mkfifo(base)
+        why = "is a named pipe (FIFO), not a regular file"
+    else:
+        base = Path(kind)
+        why = "is a character device, not a regular file" if kind == "/dev/null" else "cannot read file"
+    p = tiny(tmp_path, TINY.replace('[fit]\n', f'[fit]\nbase = "{base}"\n', 1))
+    out = tmp_path / "cal"
+    r = subprocess.run([sys.executable, "-m", "tiltsitter", "calibrate", str(p), "--out", str(out)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 1, r.stderr
+    assert str(base) in r.stderr and why in r.stderr and "Traceback" not in r.stderr
+    assert not out.exists()

@@ -487,3 +487,24 @@ def test_paths_that_are_empty_or_not_regular_files_are_named_as_such(tmp_path, m
     link = tmp_path / "dangling.toml"
     link.symlink_to(tmp_path / "nowhere.toml")
     assert cli.not_a_file(link) == "is a broken symbolic link"
+
+
+@pytest.mark.parametrize("args, option", [
+    ([b"airframe", b"--params", b"p\xff.toml"], "--params"),
+    ([b"airframe", b"--write", b"w\xff.toml"], "--write"),
+    ([b"export", b"-o", b"e\xff.xml"], "-o"),
+    ([b"import-airframe", b"x\xff.xml", b"-o", b"i.toml"], "AIRFRAME"),
+    ([b"calibrate", b"m\xff.toml"], "TARGETS"),
+    ([b"tune", b"s\xff.toml"], "SWEEP"),
+    ([b"fly", b"hover", b"--out", b"o\xff"], "--out"),
+])
+def test_a_file_name_that_is_not_utf8_is_refused_naming_the_option(tmp_path, args, option):
+    """Such a name reached the bindings as surrogates, and every command ended in a TypeError
+    traceback (which printed the whole text it was writing)."""
+    (tmp_path / "p\udcff.toml").write_text("[wind]\n")  # the --params file exists
+    r = subprocess.run([sys.executable, "-m", "tiltsitter", *args], cwd=tmp_path, capture_output=True)
+    err = r.stderr.decode("utf-8", "replace")
+    assert r.returncode == 1, err
+    assert "Traceback" not in err
+    assert option in err and "\\udcff" in err and "is not valid UTF-8" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["p\udcff.toml"]

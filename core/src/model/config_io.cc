@@ -530,14 +530,31 @@ void LoadTomlString(const std::string& text, const std::string& origin, VisitFn 
 }
 
 std::string ReadTextFile(const std::string& path) {
+  // Regular files only: a FIFO would block until a writer comes (a sweep's `base` naming one hung
+  // the command), /dev/zero never ends, /dev/null read as an empty file of defaults.
   std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) throw ConfigError(path + ": is a directory, not a file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ConfigError(path + ": cannot open file (" + std::strerror(errno) + ")");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) throw ConfigError(path + ": read failed");
-  return ss.str();
+  const auto st = std::filesystem::status(path, ec);
+  if (std::filesystem::is_directory(st)) throw ConfigError(path + ": is a directory, not a file");
+  if (std::filesystem::exists(st) && !std::filesystem::is_regular_file(st)) {
+    const char* what = std::filesystem::is_fifo(st)              ? "a named pipe (FIFO)"
+                       : std::filesystem::is_character_file(st) ? "a character device"
+                       : std::filesystem::is_block_file(st)     ? "a block device"
+                       : std::filesystem::is_socket(st)         ? "a socket"
+                                                                : "a special file";
+    throw ConfigError(path + ": is " + what + ", not a regular file");
+  }
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) throw ConfigError(path + ": cannot open file (" + std::strerror(errno) + ")");
+  std::string text;
+  char buf[1 << 16];
+  std::size_t n = 0;
+  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) text.append(buf, n);
+  // A read error (EIO, a file in /proc that refuses reads) is not the end of the file.
+  const bool failed = std::ferror(f) != 0;
+  const int err = errno;
+  std::fclose(f);
+  if (failed) throw ConfigError(path + ": cannot read file (" + std::strerror(err) + ")");
+  return text;
 }
 
 std::vector<Violation> FindViolations(VisitFn root, const std::string& origin) {
