@@ -470,8 +470,9 @@ def cmd_airframe(args):
     text = cfg.to_toml("# TRE-tailsitter airframe (tiltsitter); units and sources on every line.")
     if args.write is not None:
         from ._core import write_file_atomic
-        from .export import _check_output, _status_stream
+        from .export import _check_output, _refuse_overwriting_an_input, _status_stream
         out = _check_output(args.write, "--write")
+        _refuse_overwriting_an_input(out, [("--params", args.params)], "--write")
         write_file_atomic(str(out), text)
         print(f"wrote {args.write}", file=_status_stream(out))
     else:

@@ -58,7 +58,7 @@ def _check_output(path, flag="-o"):
     return out
 
 
-def _refuse_overwriting_an_input(out, inputs):
+def _refuse_overwriting_an_input(out, inputs, flag="-o"):
     """Raises ValueError when the output file `out` is one of the input files (the same file
     after symbolic links, or a hard link to it): writing it would replace what is read.
     `inputs`: (what, path) pairs, path None for an input not given."""
@@ -71,7 +71,7 @@ def _refuse_overwriting_an_input(out, inputs):
             same = False
         if same:
             via = "" if str(out) == str(path) else " (the same file)"
-            raise ValueError(f"-o = {str(out)!r}: is the input {what} {str(path)!r}{via}; writing it would "
+            raise ValueError(f"{flag} = {str(out)!r}: is the input {what} {str(path)!r}{via}; writing it would "
                              "replace the input: write to another file")
 
 
@@ -94,9 +94,10 @@ def cmd_export(args):
     params = args.params_pos if args.params_pos is not None else args.params
     if params is not None:  # clear message for a missing file before the TOML loader runs
         _read_text(params, "PARAMS" if args.params_pos is not None else "--params")
-    if args.airframe and args.format != "paparazzi":
+    merge = args.airframe is not None  # an empty --airframe is refused by _read_text, not ignored
+    if merge and args.format != "paparazzi":
         raise ValueError(f"--airframe: only with --format paparazzi (got --format {args.format})")
-    if args.name is not None and (args.format != "paparazzi" or args.airframe):
+    if args.name is not None and (args.format != "paparazzi" or merge):
         # A C header has no airframe name; a merge keeps the existing file's (it edits values only).
         raise ValueError(f"--name = {args.name!r}: names a new airframe file: not with "
                          + (f"--format {args.format}" if args.format != "paparazzi" else
@@ -109,7 +110,7 @@ def cmd_export(args):
     if args.format == "c-header":
         text = _exported(params, export_c_header, cfg)
         changes = None
-    elif args.airframe:
+    elif merge:
         airframe = _read_text(args.airframe, "--airframe")
         text, changes, notes = _exported(params, merge_airframe, airframe, str(args.airframe), cfg)
     else:

@@ -490,3 +490,28 @@ def test_pitch_lift_eff_is_neither_read_nor_written(tmp_path):
     r = run("export", str(p), "--airframe", str(xml), "-o", str(merged))
     assert r.returncode == 0, r.stderr
     assert 'name="GUIDANCE_INDI_PITCH_LIFT_EFF" value="0.5"' in merged.read_text()
+
+
+def test_an_empty_airframe_is_refused_not_ignored(tmp_path):
+    """`--airframe ''` was taken as no merge (exit 0, a new file written), with --format c-header
+    too; the docs say an empty path is refused."""
+    out = tmp_path / "o.xml"
+    r = run("export", "--airframe", "", "-o", str(out))
+    assert r.returncode == 1 and "--airframe = '': is empty" in r.stderr, r.stderr
+    r = run("export", "--airframe", "", "--format", "c-header", "-o", str(out))
+    assert r.returncode == 1 and "--airframe: only with --format paparazzi" in r.stderr, r.stderr
+    assert not out.exists()
+
+
+def test_airframe_write_refuses_to_replace_its_own_params_file(tmp_path):
+    """`airframe --params X --write X` replaced the override file with the full dump."""
+    p = tmp_path / "own.toml"
+    p.write_text("[wind]\nmean_speed = 1.0\n")
+    for target in (p, tmp_path / "hard.toml"):
+        if target != p:
+            target.hardlink_to(p)
+        r = run("airframe", "--params", str(p), "--write", str(target))
+        assert r.returncode == 1 and "is the input --params" in r.stderr, r.stderr
+    assert p.read_text() == "[wind]\nmean_speed = 1.0\n"
+    r = run("airframe", "--params", str(p), "--write", str(tmp_path / "full.toml"))
+    assert r.returncode == 0, r.stderr
