@@ -234,18 +234,31 @@ class _OutputDir:
                     raise UserError(f"--out {str(self.path)!r}: {str(dest)!r} is {what}, where the output "
                                     f"{'directory' if item_dir else 'file'} {item.name} goes; nothing was written "
                                     f"(remove or rename {str(dest)!r})")
-            moved = []
+            # The earlier run's files of the same names are first moved aside, then the results in;
+            # if a rename fails (or the move is interrupted) every step is undone, so the directory
+            # holds the old files or the new ones, never a mix.
+            previous = Path(tempfile.mkdtemp(prefix=".tiltsitter-previous-", dir=self.path))
+            aside, moved = [], []
             try:
                 for item in items:
                     dest = self.path / item.name
-                    if dest.is_dir() and not dest.is_symlink() and item.is_dir():
-                        shutil.rmtree(dest)  # an output directory of the same name from an earlier run
-                    os.replace(item, dest)
+                    if dest.exists() or dest.is_symlink():
+                        os.replace(dest, previous / item.name)
+                        aside.append(item.name)
+                for item in items:
+                    os.replace(item, self.path / item.name)
                     moved.append(item.name)
-            except OSError as e:
-                done = f"only {', '.join(moved)} moved" if moved else "nothing was moved"
+            except BaseException as e:
+                for name in reversed(moved):
+                    os.replace(self.path / name, self.tmp / name)
+                for name in reversed(aside):
+                    os.replace(previous / name, self.path / name)
+                previous.rmdir()
+                if not isinstance(e, OSError):
+                    raise
                 raise UserError(f"--out {str(self.path)!r}: cannot move the results into place "
-                                f"({e.strerror or e}); {done}")
+                                f"({e.strerror or e}): nothing was changed") from None
+            shutil.rmtree(previous)  # the earlier run's files that were replaced
             self.tmp.rmdir()
         except BaseException:  # the results are removed: nothing partial is left
             self._fail()

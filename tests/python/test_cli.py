@@ -208,23 +208,36 @@ def test_a_clash_found_when_the_results_are_moved_leaves_nothing(tmp_path, monke
             (tmp / "b.csv").write_text("2")
             (out / "b.csv").mkdir()
     assert [p.name for p in out.iterdir()] == ["b.csv"]
-    # a move that fails half-way: the results not yet moved are removed with the hidden directory
+    # A rename that fails (a full disk, an immutable earlier file): every step is undone, so the
+    # directory keeps the earlier run's files and no new one (a failure half-way used to leave the
+    # results moved so far beside the earlier files they did not replace).
+    (out / "a.csv").write_text("old")
+    (out / "c.csv").write_text("old c")
     real_replace = cli.os.replace
-    calls = []
+    for fail_at in range(1, 5):  # 1, 2: moving the earlier a.csv, c.csv aside; 3, 4: the results in
+        calls = []
 
-    def replace(src, dst):
-        calls.append(src)
-        if len(calls) == 2:
-            raise OSError(28, "No space left on device")
-        real_replace(src, dst)
+        def replace(src, dst):
+            calls.append(src)
+            if len(calls) == fail_at:
+                raise OSError(28, "No space left on device")
+            real_replace(src, dst)
 
-    monkeypatch.setattr(cli.os, "replace", replace)
-    with pytest.raises(cli.UserError, match=r"cannot move the results into place \(No space left on device\); "
-                                            r"only a.csv moved"):
-        with cli._OutputDir(out, ["a.csv"]) as tmp:
-            (tmp / "a.csv").write_text("1")
-            (tmp / "c.csv").write_text("2")
-    assert sorted(p.name for p in out.iterdir()) == ["a.csv", "b.csv"]
+        monkeypatch.setattr(cli.os, "replace", replace)
+        with pytest.raises(cli.UserError, match=r"cannot move the results into place \(No space left on device\): "
+                                                r"nothing was changed"):
+            with cli._OutputDir(out, ["a.csv"]) as tmp:
+                (tmp / "a.csv").write_text("1")
+                (tmp / "c.csv").write_text("2")
+        assert sorted(p.name for p in out.iterdir()) == ["a.csv", "b.csv", "c.csv"], fail_at
+        assert (out / "a.csv").read_text() == "old" and (out / "c.csv").read_text() == "old c"
+    monkeypatch.setattr(cli.os, "replace", real_replace)
+    (out / "b.csv").rmdir()
+    with cli._OutputDir(out, ["a.csv"]) as tmp:  # and without a failure the results replace them
+        (tmp / "a.csv").write_text("1")
+        (tmp / "c.csv").write_text("2")
+    assert sorted(p.name for p in out.iterdir()) == ["a.csv", "c.csv"]
+    assert (out / "a.csv").read_text() == "1" and (out / "c.csv").read_text() == "2"
 
 
 def test_airframe_roundtrip(tmp_path):
