@@ -1508,7 +1508,29 @@ ImportResult Importer::Run() {
     if (!Close(eL, eR) && std::abs(eL - eR) > 1e-3 * std::max(eL, eR))
       Note(name + ": elevon_L and elevon_R entries differ (" + FormatNumber(eL) + ", " + FormatNumber(eR) +
            "): imported their mean");
-    dst = Round15(0.5 * (eL + eR));
+    // The shortest decimal whose export gives the file's elevon_L entry again (-1.8, not
+    // -1.80000000000001 from a 15-digit quotient); when the two entries differ, their mean.
+    // The search starts from the quotient by the mapping the export multiplies with (the servo
+    // range's, which can differ from the file's MAPPING by an ulp) and its neighbours.
+    const double file_value = (*g1[row])[4];
+    const double mean = 0.5 * (eL + eR);
+    const auto exported = [&](double x) {
+      const double kept = dst;
+      dst = x;
+      const double v = FirmwareG1(res_.config)[row][4];
+      dst = kept;
+      return v;
+    };
+    double found = mean;
+    if (Close(eL, eR)) {
+      double start = file_value / (kGScaling * kRowSign[row] * UnitPerPprz(res_.config, 4));
+      for (int step = 0; step < 9 && found == mean; ++step) {
+        const double x = ShortestPreimage(start, 1.0, exported, file_value);
+        if (exported(x) == file_value) found = x;
+        start = step % 2 == 0 ? std::nextafter(start, 0.0) : std::nextafter(std::nextafter(start, 1e300), 1e300);
+      }
+    }
+    dst = found == mean ? Round15(mean) : found;  // none: the 15-digit value, as before
     Imported(name, {path});
     Source(E + "MAPPING", {path});
   };

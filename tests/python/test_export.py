@@ -515,3 +515,18 @@ def test_airframe_write_refuses_to_replace_its_own_params_file(tmp_path):
     assert p.read_text() == "[wind]\nmean_speed = 1.0\n"
     r = run("airframe", "--params", str(p), "--write", str(tmp_path / "full.toml"))
     assert r.returncode == 0, r.stderr
+
+
+@needs_ref
+def test_the_imported_elevon_effectiveness_exports_the_files_g1_entries_exactly(tmp_path):
+    """The hover elevon effectiveness imported from G1_PITCH / G1_YAW is a decimal whose export
+    writes the file's elevon entries again (G1_YAW came back as -1.80000000000001: the 15-digit
+    quotient by MAPPING was kept, not a preimage)."""
+    toml, xml = tmp_path / "ref.toml", tmp_path / "ref.xml"
+    assert run("import-airframe", str(REF_XML), "-o", str(toml)).returncode == 0
+    assert run("export", str(toml), "-o", str(xml)).returncode == 0
+    text = REF_XML.read_text()
+    for row in ("G1_PITCH", "G1_YAW"):
+        ref = re.search(rf'name="{row}" value="\{{([^}}]*)\}}"', text).group(1).split(",")
+        out = re.search(rf'name="{row}" value="\{{([^}}]*)\}}"', xml.read_text()).group(1).split(",")
+        assert [float(v) for v in out[4:]] == [float(v) for v in ref[4:]], row
