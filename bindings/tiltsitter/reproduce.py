@@ -1599,9 +1599,21 @@ def _run_flights(flights, params, jobs, log, summary_only=()):
     else:
         import multiprocessing as mp
         from concurrent.futures import as_completed
+        import signal
+        import threading
         ex = ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=mp.get_context("spawn"))
         try:
-            futs = {ex.submit(_fly, params, f, f not in bare): f for f in todo}
+            # The workers start (on the first submits) with Ctrl-C ignored, which they inherit and
+            # python keeps: a Ctrl-C to the terminal's process group is the parent's alone, which
+            # drops the queued flights and exits, instead of every worker printing its own
+            # KeyboardInterrupt traceback.
+            on_main = threading.current_thread() is threading.main_thread()
+            handler = signal.signal(signal.SIGINT, signal.SIG_IGN) if on_main else None
+            try:
+                futs = {ex.submit(_fly, params, f, f not in bare): f for f in todo}
+            finally:
+                if on_main:
+                    signal.signal(signal.SIGINT, handler)
             for i, fut in enumerate(as_completed(futs), 1):
                 done(i, futs[fut], fut.result())
         finally:

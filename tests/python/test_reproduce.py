@@ -1,5 +1,6 @@
 """`tiltsitter reproduce`: structure of the report, computed verdicts, qualitative outcomes."""
 import json
+import shutil
 import subprocess
 import sys
 
@@ -458,3 +459,26 @@ def test_climb_descent_trims_at_the_paths_top_when_the_e_fails_in_the_climb(tmp_
     assert r.returncode == 0, r.stderr
     d = json.loads((out / "metrics.json").read_text())["experiments"]["climb_descent"]["data"]
     assert d["e_steady_trim_in_mean_wind"]["belly"]["top_m"] == pytest.approx(11.0)
+
+
+def test_ctrl_c_to_the_process_group_stops_without_worker_tracebacks(tmp_path):
+    """A terminal's Ctrl-C goes to every process of the group: each worker used to print its own
+    KeyboardInterrupt traceback. Now the workers ignore it and the command alone stops (exit 130,
+    nothing left), or has already finished."""
+    import os
+    import signal
+    import time
+    out = tmp_path / "out"
+    for delay in (0.5, 1.0, 1.5):
+        p = subprocess.Popen([sys.executable, "-m", "tiltsitter", "reproduce", "pivot", "--quick", "--jobs", "2",
+                              "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             start_new_session=True)
+        time.sleep(delay)
+        os.killpg(p.pid, signal.SIGINT)
+        _, err = p.communicate(timeout=120)
+        assert "Traceback" not in err, err
+        assert p.returncode in (0, 130), err
+        if p.returncode == 130:
+            assert err.strip().endswith("interrupted") and not out.exists()
+        else:
+            shutil.rmtree(out)
