@@ -30,6 +30,21 @@ def _read_text(path, what):
         raise ValueError(f"{what} = {str(path)!r}: cannot read ({e.strerror or e})") from None
 
 
+def _mapping_note(cfg):
+    """A note when CTRL_EFF_CALC_MAPPING (the firmware's rad per PPRZ of the servos, written from
+    the controller model's servo range) is not the plant's servo travel: the firmware would then
+    scale every servo effectiveness by the ratio, or None."""
+    f = {x["path"]: x["value"] for x in cfg.fields()}
+    model, plant = f["controller.model.max_tilt_deg"], f["actuators.max_tilt_deg"]
+    if model == plant and f["controller.model.max_elevon_deg"] == f["actuators.max_elevon_deg"]:
+        return None
+    return (f"CTRL_EFF_CALC_MAPPING is written from controller.model.max_tilt_deg = {model:g} deg at 9600 "
+            f"PPRZ, but the simulated servos travel actuators.max_tilt_deg = {plant:g} / max_elevon_deg = "
+            f"{f['actuators.max_elevon_deg']:g} deg: the firmware takes MAPPING as the servos' rad per PPRZ, so "
+            "unless the airframe's <servos> travel is that range too its servo effectiveness and rate limit are "
+            "off by their ratio")
+
+
 def _status_stream(out):
     """Where a command's status lines go: stdout, unless the output written is stdout's own file
     (`-o /dev/stdout`, into a pipe, a terminal or `>> log`): then stderr, so that they do not end
@@ -122,6 +137,10 @@ def cmd_export(args):
     write_file_atomic(str(out), text)
     source = params or "the embedded default parameters"
     status = _status_stream(out)
+    if args.format == "paparazzi":
+        note = _mapping_note(cfg)
+        if note:
+            print(f"note: {note}", file=sys.stderr)
     if changes is None:
         print(f"wrote {out} ({args.format}) from {source}", file=status)
     else:

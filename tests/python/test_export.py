@@ -530,3 +530,16 @@ def test_the_imported_elevon_effectiveness_exports_the_files_g1_entries_exactly(
         ref = re.search(rf'name="{row}" value="\{{([^}}]*)\}}"', text).group(1).split(",")
         out = re.search(rf'name="{row}" value="\{{([^}}]*)\}}"', xml.read_text()).group(1).split(",")
         assert [float(v) for v in out[4:]] == [float(v) for v in ref[4:]], row
+
+
+def test_export_notes_a_mapping_that_is_not_the_servos_travel(tmp_path):
+    """MAPPING is written from controller.model.max_tilt_deg; a model range other than the simulated
+    servos' travel (a lowered command limit) rescaled the firmware's servo effectiveness silently."""
+    p = tmp_path / "m45.toml"
+    p.write_text("[controller.model]\nmax_tilt_deg = 45\nmax_elevon_deg = 45\n")
+    r = run("export", str(p), "-o", str(tmp_path / "m45.xml"))
+    assert r.returncode == 0, r.stderr
+    assert "note: CTRL_EFF_CALC_MAPPING is written from controller.model.max_tilt_deg = 45 deg" in r.stderr
+    assert "actuators.max_tilt_deg = 63" in r.stderr
+    r = run("export", "-o", str(tmp_path / "d.xml"))
+    assert r.returncode == 0 and "note:" not in r.stderr, r.stderr
