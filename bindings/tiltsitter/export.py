@@ -36,7 +36,8 @@ def _mapping_note(cfg):
     scale every servo effectiveness by the ratio, or None."""
     f = {x["path"]: x["value"] for x in cfg.fields()}
     model, plant = f["controller.model.max_tilt_deg"], f["actuators.max_tilt_deg"]
-    if model == plant and f["controller.model.max_elevon_deg"] == f["actuators.max_elevon_deg"]:
+    # Within 1 %: the reference airframe's MAPPING (0.0001148, 63.14 deg) against the paper's 63.
+    if all(abs(model / f[p] - 1.0) <= 0.01 for p in ("actuators.max_tilt_deg", "actuators.max_elevon_deg")):
         return None
     return (f"CTRL_EFF_CALC_MAPPING is written from controller.model.max_tilt_deg = {model:g} deg at 9600 "
             f"PPRZ, but the simulated servos travel actuators.max_tilt_deg = {plant:g} / max_elevon_deg = "
