@@ -121,7 +121,6 @@ def _seed(text):
 def not_a_file(path):
     """Why `path` cannot be read as an input file ("no such file", "is a directory, not a file",
     "is a character device, not a regular file", ...), or None for a regular file."""
-    import stat
     if not str(path):
         return "is empty: must name a file"
     try:
@@ -130,14 +129,23 @@ def not_a_file(path):
         return "is a broken symbolic link" if os.path.islink(path) else "no such file"
     except OSError as e:  # e.g. a directory on the way that cannot be searched
         return f"cannot be read ({e.strerror or e})"
+    what = _file_kind(mode)
+    if what is None:
+        return None
+    if what == "a directory":
+        return "is a directory, not a file"
+    return f"is {what}, not a regular file"
+
+
+def _file_kind(mode):
+    """What a file of st_mode `mode` is ("a directory", "a named pipe (FIFO)", ...), None for a
+    regular file."""
+    import stat
     if stat.S_ISREG(mode):
         return None
-    if stat.S_ISDIR(mode):
-        return "is a directory, not a file"
-    kinds = ((stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+    kinds = ((stat.S_ISDIR, "a directory"), (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
              (stat.S_ISFIFO, "a named pipe (FIFO)"), (stat.S_ISSOCK, "a socket"))
-    what = next((name for is_kind, name in kinds if is_kind(mode)), "a special file")
-    return f"is {what}, not a regular file"
+    return next((name for is_kind, name in kinds if is_kind(mode)), "a special file")
 
 
 def _params_file(text):
@@ -145,6 +153,101 @@ def _params_file(text):
     if why:
         raise argparse.ArgumentTypeError(f"--params = {text!r}: {why}")
     return Path(text)
+
+
+def check_output_dir(raw, files=(), in_place=False):
+    """Raises UserError when `raw` (the --out text) cannot be an output directory, or the name of an
+    output file in it (`files`) is taken by something the file cannot be written as (call before
+    long work). By default the files are moved over their names (only a directory, not a symbolic
+    link to one, is in the way); with `in_place` they are written in the directory itself by
+    write_file_atomic, which writes through a symbolic link and into a device or a pipe, so the
+    name must be free or a regular file (a link to one included)."""
+    if not raw:
+        raise UserError("--out '': must name a directory")
+    p = Path(raw)
+    too_long = _name_too_long(p)
+    if too_long:
+        name, limit = too_long
+        shown = name if len(name) <= 40 else name[:37] + "..."
+        raise UserError(f"--out {raw!r}: the directory name {shown!r} is {len(os.fsencode(name))} bytes long; a file "
+                        f"name there is at most {limit} bytes")
+    if p.exists() and not p.is_dir():
+        raise UserError(f"--out {str(p)!r}: exists and is not a directory")
+    if p.is_symlink() and not p.exists():
+        raise UserError(f"--out {str(p)!r}: is a broken symbolic link")
+    q = p.absolute()
+    while not q.exists():  # the nearest existing ancestor must be a writable directory
+        q = q.parent
+    if not q.is_dir():
+        raise UserError(f"--out {str(p)!r}: {str(q)!r} is not a directory")
+    if not os.access(q, os.W_OK | os.X_OK):
+        raise UserError(f"--out {str(p)!r}: {str(q)!r} is not writable")
+    for name in files:
+        dest = p / name
+        if not in_place:
+            what = "a directory" if dest.is_dir() and not dest.is_symlink() else None
+        else:
+            try:
+                what = _file_kind(os.stat(dest).st_mode)  # through a symbolic link
+            except (FileNotFoundError, NotADirectoryError):  # not taken, or a link that the file is made at
+                what = None
+            if what and dest.is_symlink():
+                what = f"a symbolic link to {what}"
+        if what:
+            raise UserError(f"--out {str(p)!r}: {str(dest)!r} is {what}, where the output file {name} "
+                            f"goes (remove or rename {str(dest)!r})")
+
+
+def _name_too_long(p):
+    """(name, limit) for the first directory of `p` still to be made whose name is longer than the file
+    system takes (found before the work, not when the directory is made after it), else None."""
+    missing = []
+    q = Path(p).absolute()
+    while True:
+        try:
+            if q.exists():
+                break
+        except OSError:  # ENAMETOOLONG: a name on the way is too long
+            pass
+        missing.append(q.name)
+        q = q.parent
+    try:
+        limit = os.pathconf(q, "PC_NAME_MAX")
+    except (OSError, ValueError):
+        return None
+    return next(((n, limit) for n in reversed(missing) if len(os.fsencode(n)) > limit), None)
+
+
+def make_output_dir(path):
+    """Creates the directory `path` with its missing parents; returns the directories it created,
+    outermost first. When one cannot be created, those created before it are removed and
+    UserError is raised."""
+    missing = []
+    q = Path(path).absolute()
+    while not q.exists():
+        missing.append(q)
+        q = q.parent
+    created = []
+    try:
+        for d in reversed(missing):
+            d.mkdir()
+            created.append(d)
+    except BaseException as e:  # an error, Ctrl-C or SIGTERM: nothing made here is left
+        remove_created_dirs(created)
+        if isinstance(e, OSError):
+            raise UserError(f"--out {str(path)!r}: cannot create it ({e.strerror or e})") from None
+        raise
+    return created
+
+
+def remove_created_dirs(created):
+    """Removes the directories make_output_dir created, innermost first, each only if it is empty
+    (a directory that is not empty keeps its parents too)."""
+    for d in reversed(created):
+        try:
+            d.rmdir()
+        except OSError:
+            break
 
 
 class _OutputDir:
@@ -165,54 +268,21 @@ class _OutputDir:
     def check(self):
         """Raises UserError when the path cannot be an output directory, or an output file's
         name in it is taken by a directory (call before long work)."""
-        if not self.raw:
-            raise UserError("--out '': must name a directory")
-        p = self.path
-        if p.exists() and not p.is_dir():
-            raise UserError(f"--out {str(p)!r}: exists and is not a directory")
-        if p.is_symlink() and not p.exists():
-            raise UserError(f"--out {str(p)!r}: is a broken symbolic link")
-        q = p.absolute()
-        while not q.exists():  # the nearest existing ancestor must be a writable directory
-            q = q.parent
-        if not q.is_dir():
-            raise UserError(f"--out {str(p)!r}: {str(q)!r} is not a directory")
-        if not os.access(q, os.W_OK | os.X_OK):
-            raise UserError(f"--out {str(p)!r}: {str(q)!r} is not writable")
-        for name in self.files:
-            dest = p / name
-            if dest.is_dir() and not dest.is_symlink():
-                raise UserError(f"--out {str(p)!r}: {str(dest)!r} is a directory, where the output file {name} "
-                                f"goes (remove or rename {str(dest)!r})")
+        check_output_dir(self.raw, self.files)
 
     def __enter__(self):
         self.check()
-        self.created = []  # directories made here, innermost last
-        q = self.path.absolute()
-        missing = []
-        while not q.exists():
-            missing.append(q)
-            q = q.parent
+        self.created = make_output_dir(self.path)
         try:
-            for d in reversed(missing):
-                d.mkdir()
-                self.created.append(d)
             self.tmp = Path(tempfile.mkdtemp(prefix=".tiltsitter-partial-", dir=self.path))
         except OSError as e:
-            self._remove_created()
+            remove_created_dirs(self.created)
             raise UserError(f"--out {str(self.path)!r}: cannot create it ({e.strerror or e})")
         return self.tmp
 
-    def _remove_created(self):
-        for d in reversed(self.created):
-            try:
-                d.rmdir()  # only if still empty
-            except OSError:
-                break
-
     def _fail(self):
         shutil.rmtree(self.tmp, ignore_errors=True)
-        self._remove_created()
+        remove_created_dirs(self.created)
 
     def __exit__(self, exc_type, exc, tb):
         if exc_type is not None:

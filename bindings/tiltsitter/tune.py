@@ -20,6 +20,7 @@ import csv
 import io
 import json
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -31,6 +32,9 @@ from ._core import METRIC_NAMES, Tuner, load_sweep, write_file_atomic
 # cost P (2 - progress / 2), means over successful flights, the baseline a candidate for best.
 COST_MODEL = 2
 HISTORY = "history.csv"
+# Every file a run writes in --out (a resume rewrites them too).
+OUTPUT_FILES = ("sweep.toml", "sweep_base.toml", "baseline.json", HISTORY, "best.toml", "heldout.json",
+                "report.md", "convergence.png")
 FIXED = ("start", "eval")
 
 
@@ -106,6 +110,7 @@ def history_text(sweep, records):
 
 def read_history(sweep, path):
     """Records of history.csv (as Tuner.run takes them); errors name the file, the line and the column."""
+    from .cli import decimal_float, decimal_int
     cols = history_columns(sweep)
     n_par, n_con, n_scn = len(sweep.params), len(sweep.constraints), len(sweep.scenarios)
     try:
@@ -129,19 +134,40 @@ def read_history(sweep, path):
         at = f"{path}:{line}"
         if row[i_feasible] not in ("0", "1"):
             raise ValueError(f"{at}: feasible = {row[i_feasible]!r}: must be 0 or 1")
-        try:
-            vals = iter(row)
-            r = {"start": int(next(vals)), "eval": int(next(vals)), "where": at}
-            r["x"] = [float(next(vals)) for _ in range(n_par)]
-            r["cost"] = float(next(vals))
-            r["feasible"] = next(vals) == "1"
-            r["failures"] = int(next(vals))
-            r["constraints"] = [float(next(vals)) for _ in range(n_con)]
-            r["scenario_means"] = [[float(next(vals)) for _ in METRIC_NAMES] for _ in range(n_scn)]
-            r["flights"] = [[float(next(vals)) for _ in METRIC_NAMES] for _ in range(n_scn * n_seeds)]
-            r["wall_time"] = float(next(vals))
-        except ValueError as e:
-            raise ValueError(f"{at}: {e}")
+        cells = iter(enumerate(row))
+
+        def number():
+            i, text = next(cells)
+            # As repr writes it: python's float() also takes "1_0", blanks and other scripts' digits.
+            v = float(text) if text in ("nan", "inf", "-inf") else decimal_float(text)
+            if v is None:
+                raise ValueError(f"{at}: {cols[i]} = {text!r}: must be a number as tune writes it (ASCII "
+                                 "decimal, e.g. 0.25 or 1e-3, or nan, inf, -inf)")
+            return v
+
+        def integer(lo, hi, why=""):
+            i, text = next(cells)
+            v = decimal_int(text)
+            if v is None or not lo <= v <= hi:
+                shown = text if v is not None else repr(text)
+                raise ValueError(f"{at}: {cols[i]} = {shown}: {why}must be an integer in [{lo}, {hi}]")
+            return v
+
+        # Refused here, before any flight, when they are no start, evaluation or failure count of
+        # this sweep (Tuner.run takes them as C++ ints).
+        r = {"start": integer(0, sweep.starts - 1, f"not a start of this sweep (starts = {sweep.starts}): "),
+             "eval": integer(0, sweep.maxeval - 1, "not an evaluation of this sweep (a start makes evaluations "
+                                                   "0 to maxeval - 1): "),
+             "where": at}
+        r["x"] = [number() for _ in range(n_par)]
+        r["cost"] = number()
+        r["feasible"] = next(cells)[1] == "1"
+        r["failures"] = integer(0, n_scn * n_seeds, f"the count of failed flights (of {n_scn * n_seeds} per "
+                                                    "evaluation: scenarios x tuning seeds): ")
+        r["constraints"] = [number() for _ in range(n_con)]
+        r["scenario_means"] = [[number() for _ in METRIC_NAMES] for _ in range(n_scn)]
+        r["flights"] = [[number() for _ in METRIC_NAMES] for _ in range(n_scn * n_seeds)]
+        r["wall_time"] = number()
         if not math.isfinite(r["cost"]):
             raise ValueError(f"{at}: cost = {r['cost']}: must be finite")
         if not (math.isfinite(r["wall_time"]) and r["wall_time"] >= 0):
@@ -227,10 +253,20 @@ def _plot_convergence(records, path):
     ax.grid(True, alpha=0.3)
     ax.legend()
     fig.tight_layout()
-    tmp = path.with_name("." + path.name + ".tmp.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(path)
+    # Written to a temporary file and renamed into place. The name is set before the file exists,
+    # so a failed save, Ctrl-C or SIGTERM (SystemExit) at any point removes what was written.
+    tmp = path.with_name(f".{path.name}.tmp.{os.getpid()}")
+    try:
+        fig.savefig(tmp, dpi=110, format="png")
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            tmp.unlink()
+        except OSError:  # not created (or already renamed)
+            pass
+        raise
+    finally:
+        plt.close(fig)
 
 
 def _best_where(result):
@@ -347,7 +383,7 @@ def _check_recorded_baseline(sweep, recorded, flown, path):
 
 
 def cmd_tune(args):
-    from .cli import not_a_file
+    from .cli import check_output_dir, make_output_dir, not_a_file, remove_created_dirs
     sweep_path = Path(args.sweep)
     why = not_a_file(args.sweep)
     if why:
@@ -361,11 +397,10 @@ def cmd_tune(args):
     if not args.out and sweep.name and (sweep.name in (".", "..") or any(c in sweep.name for c in "/\\")):
         raise ValueError(f"{sweep_path}: [sweep] name = {sweep.name!r}: must be a plain name (no '/', '\\', "
                          "'.' or '..'): it names the output directory runs/tune/<name>")
-    if args.out is not None and not args.out:
-        raise ValueError("--out '': must name a directory")
     out = Path(args.out) if args.out else Path("runs/tune") / (sweep.name or sweep_path.stem)
-    if out.exists() and not out.is_dir():
-        raise ValueError(f"--out = {str(out)!r}: is not a directory")
+    # Before anything is flown or written: a name an output file goes to that is taken by a
+    # directory (or a pipe, a device, a link to one) would stop the run after its flights.
+    check_output_dir(str(out) if args.out is None else args.out, OUTPUT_FILES, in_place=True)
     hist_path = out / HISTORY
     sweep_text = sweep_path.read_text(encoding="utf-8")
     base_text = sweep.base_toml  # "" for the embedded defaults
@@ -422,15 +457,11 @@ def cmd_tune(args):
         from .dask_eval import DaskRunner
         runner = DaskRunner(args.dask, sweep)
         tuner.set_runner(runner)
-    created = []  # directories this run makes, outermost first
-    q = out.absolute()
-    while not q.exists():
-        created.insert(0, q)
-        q = q.parent
+    created = []  # directories this run made, outermost first
     written = []  # files this run wrote before its first evaluation was recorded
     records = []
     try:
-        out.mkdir(parents=True, exist_ok=True)
+        created = make_output_dir(out)  # removes what it made if it fails
         for name, text in (("sweep.toml", sweep_text), ("sweep_base.toml", base_text)):
             if not (out / name).is_file():
                 written.append(out / name)
@@ -493,11 +524,7 @@ def cmd_tune(args):
         if not records:
             for f in written:
                 f.unlink(missing_ok=True)
-            for d in reversed(created):  # innermost first, each only if it is still empty
-                try:
-                    d.rmdir()
-                except OSError:
-                    break
+            remove_created_dirs(created)  # innermost first, each only if it is empty
         raise
     finally:
         if runner is not None:

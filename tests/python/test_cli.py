@@ -188,6 +188,18 @@ def test_an_output_name_taken_by_a_directory_is_refused_before_the_work(cmd, tak
     assert [p.name for p in out.iterdir()] == [taken]
 
 
+@pytest.mark.parametrize("cmd", [["fly", "hover"], ["windtunnel"]])
+def test_an_output_directory_name_too_long_is_refused_before_the_work(cmd, tmp_path):
+    """--out runs/x/<300 characters>: the flight ran first and the error came when the directory was
+    made after it (the directories made on the way were removed)."""
+    out = tmp_path / "runs" / "x" / ("a" * 300)
+    r = run(*cmd, "--out", str(out))
+    assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr
+    assert f"the directory name '{'a' * 37}...' is 300 bytes long; a file name there is at most" in r.stderr
+    assert "flying" not in r.stdout and "written to" not in r.stdout
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_reproduce_names_every_figure_it_writes():
     """The names refused up front are the figures the experiments write."""
     import inspect

@@ -289,7 +289,8 @@ def test_resume_names_the_history_line_whose_point_differs(tmp_path):
     csv.writer(buf, lineterminator="\n").writerow(cells)
     (out / "history.csv").write_text("".join(lines[:2]) + buf.getvalue())
     r = run(sweep, "--out", out, "--resume")
-    assert r.returncode == 1 and f"{out / 'history.csv'}:3: start 5 is not a start of this sweep" in r.stderr, r.stderr
+    assert r.returncode == 1 and f"{out / 'history.csv'}:3: start = 5: not a start of this sweep (starts = 1): " \
+        "must be an integer in [0, 0]" in r.stderr, r.stderr
 
 
 def test_a_failed_run_leaves_no_output_and_resume_of_nothing_says_so(tmp_path):
@@ -523,7 +524,7 @@ def test_resume_refuses_rows_the_sweep_does_not_make(tmp_path):
         r = run(sweep, "--out", out, "--resume")
         assert r.returncode == 1, r.stderr
         assert f"{hist}:5: eval = {ev}: not an evaluation of this sweep" in r.stderr, r.stderr
-        assert hist.read_text() == edited and not (out / ".convergence.png.tmp.png").exists()
+        assert hist.read_text() == edited and not [p for p in out.iterdir() if p.name.startswith(".")]
     hist.write_text(full)
     edit_history(hist, {(2, "feasible"): "2"})
     r = run(sweep, "--out", out, "--resume")
@@ -570,3 +571,166 @@ def test_resume_refuses_a_baseline_json_of_another_shape(tmp_path, edit, words):
     (out / "baseline.json").write_text("[1, 2]")
     r = run(sweep, "--out", out, "--resume")
     assert r.returncode == 1 and "a JSON list, not an object" in r.stderr, r.stderr
+
+
+def _fifo(path):
+    os.mkfifo(path)
+
+
+def _link_to_directory(path):
+    (path.parent.parent / "elsewhere").mkdir()
+    path.symlink_to(path.parent.parent / "elsewhere")
+
+
+@pytest.mark.parametrize("taken, make, what", [
+    ("convergence.png", os.mkdir, "is a directory"),
+    ("best.toml", os.mkdir, "is a directory"),
+    ("report.md", os.mkdir, "is a directory"),
+    ("heldout.json", os.mkdir, "is a directory"),
+    ("history.csv", os.mkdir, "is a directory"),
+    ("baseline.json", os.mkdir, "is a directory"),
+    ("sweep.toml", os.mkdir, "is a directory"),
+    ("best.toml", _fifo, "is a named pipe (FIFO)"),
+    ("report.md", _link_to_directory, "is a symbolic link to a directory"),
+])
+def test_an_output_name_that_is_no_file_is_refused_before_any_flight(tmp_path, taken, make, what):
+    """`DIR/convergence.png/` (or best.toml/, report.md/, heldout.json/ ...) used to be found after every
+    evaluation and the held-out flights, leaving .convergence.png.tmp.png (or history.csv and part of
+    the results) behind; a pipe there blocked the run at its end."""
+    sweep = sweep_file(tmp_path, maxeval=2, alg="LN_SBPLX")
+    out = tmp_path / "out"
+    out.mkdir()
+    make(out / taken)
+    r = run(sweep, "--out", out, timeout=60)
+    assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr
+    assert f"--out {str(out)!r}: {str(out / taken)!r} {what}, where the output file {taken} goes" in r.stderr, r.stderr
+    assert "tuning" not in r.stdout and "[tune] eval" not in r.stderr  # before any flight
+    assert sorted(p.name for p in out.iterdir()) == [taken]
+    # A resume checks the same names before it reads or flies anything.
+    r = run(sweep, "--out", out, "--resume", timeout=60)
+    assert r.returncode == 1 and f"{str(out / taken)!r} {what}" in r.stderr, r.stderr
+    assert sorted(p.name for p in out.iterdir()) == [taken]
+
+
+def test_a_link_to_a_file_and_a_dangling_link_are_written_through(tmp_path):
+    """Only names the run cannot write are refused: best.toml as a link to a file is replaced through
+    the link, a dangling report.md link creates the file it names."""
+    sweep = sweep_file(tmp_path, maxeval=2, alg="LN_SBPLX")
+    out = tmp_path / "out"
+    out.mkdir()
+    (tmp_path / "kept.toml").write_text("old")
+    (out / "best.toml").symlink_to(tmp_path / "kept.toml")
+    (out / "report.md").symlink_to(tmp_path / "made.md")
+    r = run(sweep, "--out", out)
+    assert r.returncode == 0, r.stderr
+    assert (out / "best.toml").is_symlink() and "[controller" in (tmp_path / "kept.toml").read_text()
+    assert (tmp_path / "made.md").read_text().startswith("# Tuning report")
+
+
+def _records(n):
+    return [{"cost": 1.0 / (i + 1), "feasible": True} for i in range(n)]
+
+
+@pytest.mark.parametrize("stop", [OSError(28, "No space left on device"), KeyboardInterrupt(), SystemExit(143)])
+def test_a_convergence_plot_that_fails_leaves_no_temporary_file(tmp_path, monkeypatch, stop):
+    """A save that fails part-way (a full disk) or is stopped (Ctrl-C; SIGTERM exits through SystemExit)
+    used to leave .convergence.png.tmp.png; an existing convergence.png is kept as it was."""
+    from matplotlib.figure import Figure
+    from tiltsitter import tune
+
+    def failing_savefig(self, fname, **kw):
+        with open(fname, "wb") as f:
+            f.write(b"\x89PNG half")
+        raise stop
+
+    monkeypatch.setattr(Figure, "savefig", failing_savefig)
+    (tmp_path / "convergence.png").write_bytes(b"earlier plot")
+    with pytest.raises(type(stop)):
+        tune._plot_convergence(_records(3), tmp_path / "convergence.png")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["convergence.png"]
+    assert (tmp_path / "convergence.png").read_bytes() == b"earlier plot"
+
+
+def test_a_convergence_plot_whose_name_is_taken_meanwhile_leaves_no_temporary_file(tmp_path):
+    """A directory made at convergence.png during the run: the rename fails, and the temporary file
+    it would have replaced it with is removed."""
+    from tiltsitter import tune
+    (tmp_path / "convergence.png").mkdir()
+    with pytest.raises(OSError):
+        tune._plot_convergence(_records(3), tmp_path / "convergence.png")
+    assert [p.name for p in tmp_path.iterdir()] == ["convergence.png"]
+    tune._plot_convergence(_records(3), tmp_path / "plot.png")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["convergence.png", "plot.png"]
+
+
+@pytest.mark.parametrize("column, text, words", [
+    ("eval", "99999999999999999999", "eval = 99999999999999999999: not an evaluation of this sweep"),
+    ("start", "99999999999999999999", "start = 99999999999999999999: not a start of this sweep (starts = 1)"),
+    ("failures", "99999999999999999999", "failures = 99999999999999999999: the count of failed flights"),
+    ("eval", "1.0", "eval = '1.0': not an evaluation of this sweep"),
+    ("start", "", "start = '': not a start of this sweep"),
+    ("failures", "1.0", "failures = '1.0': the count of failed flights"),
+    ("failures", "-1", "failures = -1: the count of failed flights"),
+    ("failures", "3", "failures = 3: the count of failed flights (of 2 per evaluation"),
+    ("q", "abc", "q = 'abc': must be a number as tune writes it"),
+    ("cost", "1_0", "cost = '1_0': must be a number as tune writes it"),
+])
+def test_resume_refuses_a_history_cell_that_is_no_number_of_its_column_before_any_flight(tmp_path, column,
+                                                                                      text, words):
+    """eval, start or failures = 99999999999999999999 used to end in a RuntimeError traceback ('Unable to
+    cast Python instance') after the baseline had been flown again, and 1.0 in 'invalid literal for
+    int()' naming no column."""
+    sweep = sweep_file(tmp_path, maxeval=2, alg="LN_SBPLX")
+    out = tmp_path / "out"
+    assert run(sweep, "--out", out).returncode == 0
+    hist = out / "history.csv"
+    edit_history(hist, {(1, column): text})
+    edited = hist.read_text()
+    r = run(sweep, "--out", out, "--resume")
+    assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr
+    assert f"{hist}:3: {words}" in r.stderr, r.stderr
+    if column in ("eval", "start", "failures"):
+        rule = {"eval": "[0, 1]", "start": "[0, 0]", "failures": "[0, 2]"}[column]
+        assert f"must be an integer in {rule}" in r.stderr, r.stderr
+    assert "tuning" not in r.stdout  # refused before the baseline is flown
+    assert hist.read_text() == edited
+
+
+def test_a_directory_name_too_long_is_refused_before_anything_is_made(tmp_path):
+    """A [sweep] name too long for a file name (no --out: runs/tune/<name>): runs/ and runs/tune/ were
+    made and left behind, the error coming when the directory itself was made."""
+    p = tmp_path / "long.toml"
+    p.write_text(SWEEP.format(alg="LN_BOBYQA", maxeval=2, starts=1).replace('name = "small"',
+                                                                           f'name = "{"a" * 300}"'))
+    for existing in ([], ["runs"], ["runs", "runs/tune"]):
+        for d in existing:
+            (tmp_path / d).mkdir(exist_ok=True)
+        r = run(p, cwd=tmp_path)
+        assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr
+        assert f"the directory name '{'a' * 37}...' is 300 bytes long; a file name there is at most" in r.stderr
+        assert "tuning" not in r.stdout
+        assert sorted(str(x.relative_to(tmp_path)) for x in tmp_path.rglob("*")) == sorted(["long.toml"] + existing)
+
+
+def test_a_failed_mkdir_removes_the_directories_the_run_made(tmp_path, monkeypatch, capsys):
+    """--out new/deeper/out where out cannot be made once its parents are (a full disk): new/ and
+    deeper/ were left behind (the removal started at out, which was never made, and stopped there);
+    a directory that was there before is kept."""
+    import errno
+    from tiltsitter import cli
+    monkeypatch.setattr(cli, "_exit_on_sigterm", lambda: None)
+    sweep = sweep_file(tmp_path)
+    real_mkdir = os.mkdir
+
+    def mkdir(path, *a, **kw):
+        if os.path.basename(path) == "out" and os.path.isdir(os.path.dirname(os.path.abspath(path))):
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
+        return real_mkdir(path, *a, **kw)
+
+    monkeypatch.setattr(os, "mkdir", mkdir)
+    for existing in ([], ["new"]):
+        for d in existing:
+            real_mkdir(tmp_path / d)
+        assert cli.main(["tune", str(sweep), "--out", str(tmp_path / "new" / "deeper" / "out")]) == 1
+        assert "No space left on device" in capsys.readouterr().err
+        assert sorted(str(x.relative_to(tmp_path)) for x in tmp_path.rglob("*")) == sorted(["sweep.toml"] + existing)
