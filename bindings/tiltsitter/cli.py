@@ -524,10 +524,11 @@ def _print_summary(s):
                                f"elevon {100 * sat['elevon']:.2f} %"))
     pe = s["position_error_m"]
     rows.append(("position error", f"mean {pe['mean']:.2f} m, rms {pe['rms']:.2f} m"))
-    if pe["climb_mean"] or pe["descent_mean"]:
-        rows.append(("vertical legs", f"climb {pe['climb_mean']:.3f} m, descent {pe['descent_mean']:.3f} m "
-                                      f"from the path (autopilot's estimate: {pe['climb_mean_est']:.3f} / "
-                                      f"{pe['descent_mean_est']:.3f} m)"))
+    legs = [k for k in ("climb", "descent") if pe[f"{k}_mean"]]  # the vertical legs the flight flew
+    if legs:
+        rows.append(("vertical legs", ", ".join(f"{k} {pe[f'{k}_mean']:.3f} m" for k in legs) + " from the path "
+                                      "(autopilot's estimate: " + " / ".join(f"{pe[f'{k}_mean_est']:.3f}" for k in legs)
+                                      + " m)"))
     if s["pivot"]["handover_time_s"] >= 0:
         rows.append(("pivot take-off", f"hand-over after {s['pivot']['handover_time_s']:.2f} s, "
                                        f"overshoot {s['pivot']['overshoot_deg']:.1f} deg"))

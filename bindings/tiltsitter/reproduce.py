@@ -1076,7 +1076,7 @@ class ClimbDescent(Experiment):
             ax.grid(True, alpha=0.3)
         for lim in (-63, 63):
             axes[1].axhline(lim, color="k", ls=":", lw=0.8)
-        axes[0].set_ylabel("horizontal distance\nfrom the path [m]")
+        axes[0].set_ylabel("horizontal distance\nfrom the path [m]\n(true position)")
         axes[0].set_title(f"E-tailsitter, climb and descent in the north_4 wind by the face it meets "
                           f"(seed {self.seeds()[0]})")
         axes[0].legend(fontsize=8, loc="upper left")
