@@ -637,11 +637,26 @@ def _refuse_undecodable(parser, args):
                                     "files and directories given to tiltsitter must be (rename it)") from None
 
 
+_SIGNALLED = []  # the signals the command received (SIGINT, SIGTERM), in order
+
+
 def _exit_on_sigterm():
-    """SIGTERM (a job scheduler, `kill`) unwinds like Ctrl-C, so no partial output is left."""
+    """SIGTERM (a job scheduler, `kill`) unwinds like Ctrl-C, so no partial output is left. Both
+    are recorded: one that arrives while a module is being imported (the plots' lazy imports) can
+    surface as another exception (RuntimeError from __set_name__, AttributeError of a half-made
+    module), which main() then still reports as the interruption it was."""
     import signal
     if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGTERM, lambda signum, frame: sys.exit(128 + signum))
+        def terminate(signum, frame):
+            _SIGNALLED.append(signum)
+            sys.exit(128 + signum)
+
+        def interrupt(signum, frame):
+            _SIGNALLED.append(signum)
+            raise KeyboardInterrupt
+
+        signal.signal(signal.SIGTERM, terminate)
+        signal.signal(signal.SIGINT, interrupt)
 
 
 def main(argv=None):
@@ -652,14 +667,33 @@ def main(argv=None):
         print(f"{e.prog}: error: {e}", file=sys.stderr)
         return 1
     args.__dict__.pop(_GIVEN, None)
+    _SIGNALLED.clear()
     _exit_on_sigterm()
+    try:
+        return _run_command(parser, args)
+    except BaseException:
+        if not _SIGNALLED:
+            raise
+        # Whatever the exception the signal surfaced as: the cleanup has run, nothing partial is left.
+        import signal
+        sig = _SIGNALLED[0]
+        print(f"tiltsitter {args.command}: {'interrupted' if sig == signal.SIGINT else 'terminated'}",
+              file=sys.stderr)
+        return 128 + sig
+
+
+def _run_command(parser, args):
+    """The command, with its errors reported (exit 1) and Ctrl-C's exit status."""
     try:
         _refuse_undecodable(parser, args)
         return args.func(args)
-    except (UserError, ConfigError, ValueError) as e:
-        print(f"tiltsitter {args.command}: error: {e}", file=sys.stderr)
-        return 1
-    except OSError as e:  # a file the command reads or writes: named by the error
+    except (UserError, ConfigError, ValueError, OSError) as e:
+        if _SIGNALLED:  # what a signal surfaced as (reported as the interruption by main())
+            raise
+        if not isinstance(e, OSError):
+            print(f"tiltsitter {args.command}: error: {e}", file=sys.stderr)
+            return 1
+        # a file the command reads or writes: named by the error
         where = f"{e.filename}: " if getattr(e, "filename", None) else ""
         print(f"tiltsitter {args.command}: error: {where}{e.strerror or e}", file=sys.stderr)
         return 1

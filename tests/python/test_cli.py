@@ -533,3 +533,28 @@ def test_a_file_name_that_is_not_utf8_is_refused_naming_the_option(tmp_path, arg
     assert "Traceback" not in err
     assert option in err and "\\udcff" in err and "is not valid UTF-8" in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["p\udcff.toml"]
+
+
+@pytest.mark.parametrize("signum, raised, status, word", [
+    (15, RuntimeError("Error calling __set_name__ on '_lazy' instance"), 143, "terminated"),
+    (2, AttributeError("'Forward' object has no attribute 'expr'"), 130, "interrupted"),
+    (2, ValueError("half-imported module"), 130, "interrupted"),
+])
+def test_a_signal_that_surfaces_as_another_exception_is_reported_as_the_interruption(monkeypatch, capsys, signum,
+                                                                                     raised, status, word):
+    """SIGTERM or Ctrl-C arriving while a module is imported (the plots' lazy imports) can surface
+    as another exception: it printed a traceback (exit 1) instead of the interruption's message and
+    status."""
+    def interrupted_command(args):
+        cli._SIGNALLED.append(signum)  # what the installed handler records
+        raise raised
+
+    parser = cli.build_parser()
+    for action in parser._actions:
+        if isinstance(action, cli.argparse._SubParsersAction):
+            action.choices["airframe"].set_defaults(func=interrupted_command)
+    monkeypatch.setattr(cli, "build_parser", lambda: parser)
+    monkeypatch.setattr(cli, "_exit_on_sigterm", lambda: None)
+    assert cli.main(["airframe"]) == status
+    err = capsys.readouterr().err
+    assert err.strip() == f"tiltsitter airframe: {word}" and "Traceback" not in err
