@@ -1,5 +1,6 @@
 """The `tiltsitter` command line: a thin layer over the C++ engine."""
 import argparse
+import contextlib
 import csv
 import functools
 import json
@@ -250,6 +251,21 @@ def remove_created_dirs(created):
             break
 
 
+@contextlib.contextmanager
+def _signals_held():
+    """Holds SIGINT and SIGTERM back (blocked; delivered when the block ends) on the main thread."""
+    import signal
+    held = {signal.SIGINT, signal.SIGTERM}
+    if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    before = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, before)
+
+
 class _OutputDir:
     """An output directory written all or nothing: the outputs go to a hidden temporary
     directory inside it and are moved into it only when the command succeeded, replacing
@@ -284,6 +300,42 @@ class _OutputDir:
         shutil.rmtree(self.tmp, ignore_errors=True)
         remove_created_dirs(self.created)
 
+    def _move_in(self, items):
+        previous = Path(tempfile.mkdtemp(prefix=".tiltsitter-previous-", dir=self.path))
+        aside, moved = [], []
+        try:
+            for item in items:
+                dest = self.path / item.name
+                if dest.exists() or dest.is_symlink():
+                    aside.append(item.name)
+                    os.replace(dest, previous / item.name)
+            for item in items:
+                moved.append(item.name)
+                os.replace(item, self.path / item.name)
+        except OSError as e:
+            # Undo what was done (a name whose rename failed is still where it was); a step of the
+            # undo that fails leaves the earlier files where they are and says so.
+            stuck = []
+            for name in reversed(moved):
+                if (self.path / name).exists() and not (self.tmp / name).exists():
+                    try:
+                        os.replace(self.path / name, self.tmp / name)
+                    except OSError:
+                        stuck.append(name)
+            for name in reversed(aside):
+                if (previous / name).exists() or (previous / name).is_symlink():
+                    try:
+                        os.replace(previous / name, self.path / name)
+                    except OSError:
+                        stuck.append(name)
+            why = f"cannot move the results into place ({e.strerror or e})"
+            if stuck:
+                raise UserError(f"--out {str(self.path)!r}: {why}, nor put back the earlier "
+                                f"{', '.join(sorted(set(stuck)))}: the earlier files are in {str(previous)!r}") from None
+            previous.rmdir()
+            raise UserError(f"--out {str(self.path)!r}: {why}: nothing was changed") from None
+        shutil.rmtree(previous, ignore_errors=True)  # the earlier run's files that were replaced
+
     def __exit__(self, exc_type, exc, tb):
         if exc_type is not None:
             self._fail()
@@ -305,30 +357,11 @@ class _OutputDir:
                                     f"{'directory' if item_dir else 'file'} {item.name} goes; nothing was written "
                                     f"(remove or rename {str(dest)!r})")
             # The earlier run's files of the same names are first moved aside, then the results in;
-            # if a rename fails (or the move is interrupted) every step is undone, so the directory
-            # holds the old files or the new ones, never a mix.
-            previous = Path(tempfile.mkdtemp(prefix=".tiltsitter-previous-", dir=self.path))
-            aside, moved = [], []
-            try:
-                for item in items:
-                    dest = self.path / item.name
-                    if dest.exists() or dest.is_symlink():
-                        os.replace(dest, previous / item.name)
-                        aside.append(item.name)
-                for item in items:
-                    os.replace(item, self.path / item.name)
-                    moved.append(item.name)
-            except BaseException as e:
-                for name in reversed(moved):
-                    os.replace(self.path / name, self.tmp / name)
-                for name in reversed(aside):
-                    os.replace(previous / name, self.path / name)
-                previous.rmdir()
-                if not isinstance(e, OSError):
-                    raise
-                raise UserError(f"--out {str(self.path)!r}: cannot move the results into place "
-                                f"({e.strerror or e}): nothing was changed") from None
-            shutil.rmtree(previous)  # the earlier run's files that were replaced
+            # if a rename fails every step is undone, so the directory holds the old files or the
+            # new ones, never a mix. Ctrl-C and SIGTERM are held back while the names change hands
+            # (delivered after it), so no step is cut in two.
+            with _signals_held():
+                self._move_in(items)
             self.tmp.rmdir()
         except BaseException:  # the results are removed: nothing partial is left
             self._fail()

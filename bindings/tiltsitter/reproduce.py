@@ -1607,13 +1607,17 @@ def _run_flights(flights, params, jobs, log, summary_only=()):
             # python keeps: a Ctrl-C to the terminal's process group is the parent's alone, which
             # drops the queued flights and exits, instead of every worker printing its own
             # KeyboardInterrupt traceback.
+            # Only the submits that start a worker (one each, up to max_workers) run so: a Ctrl-C
+            # in that window (a fork and exec per worker) is not taken.
             on_main = threading.current_thread() is threading.main_thread()
+            workers = min(jobs, len(todo))
             handler = signal.signal(signal.SIGINT, signal.SIG_IGN) if on_main else None
             try:
-                futs = {ex.submit(_fly, params, f, f not in bare): f for f in todo}
+                futs = {ex.submit(_fly, params, f, f not in bare): f for f in todo[:workers]}
             finally:
                 if on_main:
                     signal.signal(signal.SIGINT, handler)
+            futs.update({ex.submit(_fly, params, f, f not in bare): f for f in todo[workers:]})
             for i, fut in enumerate(as_completed(futs), 1):
                 done(i, futs[fut], fut.result())
         finally:

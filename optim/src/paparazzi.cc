@@ -34,6 +34,8 @@ namespace {
 // The C locale, for parsing numbers as C writes them whatever the process's locale is.
 locale_t CLocale() {
   static const locale_t c = ::newlocale(LC_ALL_MASK, "C", static_cast<locale_t>(nullptr));
+  if (c == static_cast<locale_t>(nullptr)) throw ConfigError(std::string("cannot create the C locale (") +
+                                                              std::strerror(errno) + ")");
   return c;
 }
 
@@ -1205,10 +1207,15 @@ void Importer::ReadPivotGains() {
         std::snprintf(buf, sizeof buf, "%s = %s: pivot gains imported as given (controller.pivot.gains = \"firmware\")",
                       ni.c_str(), FormatNumber(giv).c_str());
       } else {
+        // zeta with two decimals by to_chars: the C form whatever the process's locale.
+        char zeta[32];
+        const auto zr = std::to_chars(zeta, zeta + sizeof zeta - 1, prod > 0 ? sum / (2.0 * std::sqrt(prod)) : 0.0,
+                                      std::chars_format::fixed, 2);
+        *zr.ptr = '\0';
         std::snprintf(buf, sizeof buf,
-                      "%s, %s: no real k1, k2 (zeta %.2f): pivot gains imported as given "
+                      "%s, %s: no real k1, k2 (zeta %s): pivot gains imported as given "
                       "(controller.pivot.gains = \"firmware\")",
-                      nt.c_str(), nq.c_str(), prod > 0 ? sum / (2.0 * std::sqrt(prod)) : 0.0);
+                      nt.c_str(), nq.c_str(), zeta);
       }
       Note(buf);
     }
@@ -1523,11 +1530,14 @@ ImportResult Importer::Run() {
     };
     double found = mean;
     if (Close(eL, eR)) {
-      double start = file_value / (kGScaling * kRowSign[row] * UnitPerPprz(res_.config, 4));
+      const double centre = file_value / (kGScaling * kRowSign[row] * UnitPerPprz(res_.config, 4));
+      double below = centre, above = centre;
       for (int step = 0; step < 9 && found == mean; ++step) {
-        const double x = ShortestPreimage(start, 1.0, exported, file_value);
+        // centre, then one ulp further down and up in turn: centre, -1, +1, -2, +2, ...
+        double& side = step % 2 == 1 ? below : above;
+        if (step > 0) side = std::nextafter(side, step % 2 == 1 ? -INFINITY : INFINITY);
+        const double x = ShortestPreimage(side, 1.0, exported, file_value);
         if (exported(x) == file_value) found = x;
-        start = step % 2 == 0 ? std::nextafter(start, 0.0) : std::nextafter(std::nextafter(start, 1e300), 1e300);
       }
     }
     dst = found == mean ? Round15(mean) : found;  // none: the 15-digit value, as before

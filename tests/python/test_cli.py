@@ -558,3 +558,56 @@ def test_a_signal_that_surfaces_as_another_exception_is_reported_as_the_interrup
     assert cli.main(["airframe"]) == status
     err = capsys.readouterr().err
     assert err.strip() == f"tiltsitter airframe: {word}" and "Traceback" not in err
+
+
+def test_a_move_whose_undo_fails_keeps_the_earlier_files_and_says_where(tmp_path, monkeypatch):
+    """A rename that fails and an undo that fails too: the earlier file is kept in the hidden
+    directory the message names (the undo used to stop at its first failure and the earlier file
+    was then removed with the results)."""
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / "a.csv").write_text("old")
+    real_replace = cli.os.replace
+    calls = []
+
+    def replace(src, dst):
+        calls.append((Path(src).name, Path(dst).parent.name))
+        if len(calls) in (2, 3):  # the result's move in fails, and so does putting a.csv back
+            raise OSError(28, "No space left on device")
+        real_replace(src, dst)
+
+    monkeypatch.setattr(cli.os, "replace", replace)
+    with pytest.raises(cli.UserError) as e:
+        with cli._OutputDir(out, ["a.csv"]) as tmp:
+            (tmp / "a.csv").write_text("new")
+    monkeypatch.setattr(cli.os, "replace", real_replace)
+    hidden = [p for p in out.iterdir() if p.name.startswith(".tiltsitter-previous-")]
+    assert len(hidden) == 1 and (hidden[0] / "a.csv").read_text() == "old"
+    assert f"nor put back the earlier a.csv: the earlier files are in {str(hidden[0])!r}" in str(e.value)
+    assert sorted(p.name for p in out.iterdir()) == [hidden[0].name]
+
+
+def test_ctrl_c_during_the_move_is_taken_after_it(tmp_path, monkeypatch):
+    """Ctrl-C while the results replace the earlier files is held back until every name has changed
+    hands: the directory then holds all the new files and no hidden directory (an interrupt between
+    a rename and its bookkeeping used to leave an earlier file in a hidden directory and none in
+    its place)."""
+    import signal
+    out = tmp_path / "o"
+    out.mkdir()
+    for name in ("a.csv", "b.csv"):
+        (out / name).write_text("old")
+    real_replace = cli.os.replace
+
+    def replace(src, dst):
+        real_replace(src, dst)
+        os.kill(os.getpid(), signal.SIGINT)
+
+    import os
+    monkeypatch.setattr(cli.os, "replace", replace)
+    with pytest.raises(KeyboardInterrupt):
+        with cli._OutputDir(out, ["a.csv"]) as tmp:
+            (tmp / "a.csv").write_text("new")
+            (tmp / "b.csv").write_text("new")
+    assert sorted(p.name for p in out.iterdir()) == ["a.csv", "b.csv"]
+    assert all((out / n).read_text() == "new" for n in ("a.csv", "b.csv"))

@@ -543,3 +543,24 @@ def test_export_notes_a_mapping_that_is_not_the_servos_travel(tmp_path):
     assert "actuators.max_tilt_deg = 63" in r.stderr
     r = run("export", "-o", str(tmp_path / "d.xml"))
     assert r.returncode == 0 and "note:" not in r.stderr, r.stderr
+
+
+def test_a_descriptor_on_a_longer_file_holds_only_the_text_after_the_write(tmp_path):
+    """`--write /dev/fd/3 3<>f` (open for reading and writing, not truncated): the file used to
+    keep its old bytes after the text; and a descriptor that is not open is named as such (it
+    was 'No such file or directory' of a temporary file next to /dev/fd/9)."""
+    import os
+    f = tmp_path / "f"
+    f.write_bytes(b"Z" * 100000)
+    fd = os.open(f, os.O_RDWR)
+    try:
+        r = subprocess.run([sys.executable, "-m", "tiltsitter", "airframe", "--write", f"/dev/fd/{fd}"],
+                           pass_fds=(fd,), capture_output=True, text=True)
+    finally:
+        os.close(fd)
+    assert r.returncode == 0, r.stderr
+    assert f.read_text() == tiltsitter.load_config(None).to_toml(
+        "# TRE-tailsitter airframe (tiltsitter); units and sources on every line.")
+    r = run("airframe", "--write", "/dev/fd/97")
+    assert r.returncode == 1 and "/dev/fd/97: file descriptor 97 is not open" in r.stderr, r.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f"]

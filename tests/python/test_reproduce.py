@@ -469,10 +469,13 @@ def test_ctrl_c_to_the_process_group_stops_without_worker_tracebacks(tmp_path):
     import signal
     import time
     out = tmp_path / "out"
-    for delay in (0.5, 1.0, 1.5):
+    for delay in (0.0, 0.5, 1.0):
         p = subprocess.Popen([sys.executable, "-m", "tiltsitter", "reproduce", "pivot", "--quick", "--jobs", "2",
                               "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                             start_new_session=True)
+                             start_new_session=True, env=dict(os.environ, PYTHONUNBUFFERED="1"))
+        # From the first progress line on (the command runs: its handlers are in place; a signal
+        # before that meets a bare interpreter, which is not what this tests).
+        assert p.stdout.readline().startswith("reproduce:")
         time.sleep(delay)
         os.killpg(p.pid, signal.SIGINT)
         _, err = p.communicate(timeout=120)

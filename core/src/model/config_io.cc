@@ -13,6 +13,8 @@
 #include <sstream>
 #include <toml++/toml.h>
 
+#include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "tiltsitter/math/rotation.h"
@@ -605,19 +607,30 @@ int OwnDescriptorLink(const std::filesystem::path& link) {
 }
 
 // Writes all of `content` to the open descriptor `fd` at its own offset (an append stays an
-// append); false (errno set) on failure.
+// append); false (errno set) on failure. On a regular file the text is all that follows the
+// offset (what the file held beyond it is cut off: `3<>f` does not truncate), and a failed write
+// (a full disk) cuts the file back to where it began, leaving no partial text.
 bool WriteToDescriptor(int fd, const std::string& content) {
+  struct stat st {};
+  const bool regular = ::fstat(fd, &st) == 0 && S_ISREG(st.st_mode);
+  const int flags = ::fcntl(fd, F_GETFL);
+  const bool append = flags >= 0 && (flags & O_APPEND) != 0;
+  const off_t start = !regular ? -1 : append ? st.st_size : ::lseek(fd, 0, SEEK_CUR);
   const char* p = content.data();
   std::size_t left = content.size();
   while (left > 0) {
     const ssize_t n = ::write(fd, p, left);
     if (n < 0) {
       if (errno == EINTR) continue;
+      const int err = errno;
+      if (start >= 0) (void)!::ftruncate(fd, start);
+      errno = err;
       return false;
     }
     p += n;
     left -= static_cast<std::size_t>(n);
   }
+  if (start >= 0 && !append && ::ftruncate(fd, start + static_cast<off_t>(content.size())) != 0) return false;
   return true;
 }
 
@@ -680,6 +693,8 @@ void WriteFileAtomic(const std::string& path, const std::string& content) {
     if (ec) throw ConfigError(path + ": cannot read the symbolic link (" + ec.message() + ")");
     target = next.is_absolute() ? next : target.parent_path() / next;
   }
+  if (const int fd = OwnDescriptorLink(target); fd >= 0)  // /dev/fd/N of a descriptor that is not open
+    throw ConfigError(path + ": file descriptor " + std::to_string(fd) + " is not open");
   const auto st = std::filesystem::status(target, ec);
   if (std::filesystem::is_directory(st)) throw ConfigError(path + ": is a directory, not a file");
   if (std::filesystem::exists(st) && !std::filesystem::is_regular_file(st)) {
