@@ -253,17 +253,26 @@ def remove_created_dirs(created):
 
 @contextlib.contextmanager
 def _signals_held():
-    """Holds SIGINT and SIGTERM back (blocked; delivered when the block ends) on the main thread."""
+    """Holds SIGINT and SIGTERM back until the block ends, then acts on the first that came, as its
+    handler would have (python runs signal handlers on the main thread whichever thread the
+    signal reached, so the handlers are swapped, not the thread's signal mask)."""
     import signal
-    held = {signal.SIGINT, signal.SIGTERM}
-    if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "pthread_sigmask"):
+    if threading.current_thread() is not threading.main_thread():
         yield
         return
-    before = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    pending = []
+    before = {s: signal.signal(s, lambda signum, frame: pending.append(signum)) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, before)
+        for s, handler in before.items():
+            signal.signal(s, handler)
+        if pending:
+            handler = before[pending[0]]
+            if callable(handler):
+                handler(pending[0], None)
+            elif handler == signal.SIG_DFL:
+                signal.raise_signal(pending[0])
 
 
 class _OutputDir:

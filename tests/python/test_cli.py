@@ -604,6 +604,11 @@ def test_ctrl_c_during_the_move_is_taken_after_it(tmp_path, monkeypatch):
         os.kill(os.getpid(), signal.SIGINT)
 
     import os
+    import threading
+    import time
+    # Another thread, as the engine's pools make: a process-directed signal may reach it rather
+    # than the main thread, so blocking the main thread's signal mask would not hold it back.
+    threading.Thread(target=time.sleep, args=(3,), daemon=True).start()
     monkeypatch.setattr(cli.os, "replace", replace)
     with pytest.raises(KeyboardInterrupt):
         with cli._OutputDir(out, ["a.csv"]) as tmp:
