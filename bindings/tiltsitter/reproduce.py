@@ -1601,16 +1601,15 @@ def _run_flights(flights, params, jobs, log, summary_only=()):
         from concurrent.futures import as_completed
         import signal
         import threading
-        ex = ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=mp.get_context("spawn"))
+        workers = min(jobs, len(todo))
+        ex = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"))
         try:
-            # The workers start (on the first submits) with Ctrl-C ignored, which they inherit and
-            # python keeps: a Ctrl-C to the terminal's process group is the parent's alone, which
-            # drops the queued flights and exits, instead of every worker printing its own
-            # KeyboardInterrupt traceback.
-            # Only the submits that start a worker (one each, up to max_workers) run so: a Ctrl-C
-            # in that window (a fork and exec per worker) is not taken.
+            # The submits that start the workers (one each) run with Ctrl-C ignored, which the
+            # workers inherit and python keeps: a Ctrl-C to the terminal's process group is the
+            # parent's alone, which drops the queued flights and exits, instead of every worker
+            # printing its own KeyboardInterrupt traceback. A Ctrl-C in that window (a fork and
+            # exec per worker) is not taken.
             on_main = threading.current_thread() is threading.main_thread()
-            workers = min(jobs, len(todo))
             handler = signal.signal(signal.SIGINT, signal.SIG_IGN) if on_main else None
             try:
                 futs = {ex.submit(_fly, params, f, f not in bare): f for f in todo[:workers]}

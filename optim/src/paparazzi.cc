@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cctype>
 #include <charconv>
-#include <clocale>
 #include <locale.h>
 #include <cmath>
 #include <cstdio>
@@ -28,9 +27,6 @@ namespace tiltsitter::paparazzi {
 
 namespace {
 
-// Values computed by a unit conversion are rounded to 15 significant digits:
-// every double prints back to them, so a converted value reads "1.5" and not
-// "1.4999999999999998", in both directions (export and import).
 // The C locale, for parsing numbers as C writes them whatever the process's locale is.
 locale_t CLocale() {
   static const locale_t c = ::newlocale(LC_ALL_MASK, "C", static_cast<locale_t>(nullptr));
@@ -39,6 +35,9 @@ locale_t CLocale() {
   return c;
 }
 
+// Values computed by a unit conversion are rounded to 15 significant digits:
+// every double prints back to them, so a converted value reads "1.5" and not
+// "1.4999999999999998", in both directions (export and import).
 double Round15(double v) {
   if (!std::isfinite(v) || v == 0.0) return v == 0.0 ? 0.0 : v;
   // to_chars / from_chars: the C locale's decimal separator whatever the process's locale is.
@@ -1528,11 +1527,11 @@ ImportResult Importer::Run() {
       dst = kept;
       return v;
     };
-    double found = mean;
+    std::optional<double> found;
     if (Close(eL, eR)) {
       const double centre = file_value / (kGScaling * kRowSign[row] * UnitPerPprz(res_.config, 4));
       double below = centre, above = centre;
-      for (int step = 0; step < 9 && found == mean; ++step) {
+      for (int step = 0; step < 9 && !found; ++step) {
         // centre, then one ulp further down and up in turn: centre, -1, +1, -2, +2, ...
         double& side = step % 2 == 1 ? below : above;
         if (step > 0) side = std::nextafter(side, step % 2 == 1 ? -INFINITY : INFINITY);
@@ -1540,7 +1539,7 @@ ImportResult Importer::Run() {
         if (exported(x) == file_value) found = x;
       }
     }
-    dst = found == mean ? Round15(mean) : found;  // none: the 15-digit value, as before
+    dst = found.value_or(Round15(mean));  // none: the 15-digit value, as before
     Imported(name, {path});
     Source(E + "MAPPING", {path});
   };
