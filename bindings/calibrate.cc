@@ -75,6 +75,7 @@ void BindCalibrate(py::module_& m) {
         d["cost"] = r.cost;
         d["evaluations"] = r.evaluations;
         d["stop_reason"] = r.stop_reason;
+        d["kept_start"] = r.kept_start;
         return d;
       },
       py::arg("spec"),

@@ -29,8 +29,20 @@ def _maxeval(text):
     return v
 
 
+def _cell(text):
+    """Text for a markdown table cell: a `|` would start another column and a line break end the row."""
+    return " ".join(str(text).split()).replace("|", "\\|")
+
+
 def _target_name(t):
-    return t["description"] or f"{t['actuator']} -> {t['row']}"
+    return _cell(t["description"]) or f"{t['actuator']} -> {t['row']}"
+
+
+def _pct(model, target):
+    """The error column: one decimal, or 4 significant digits beyond +-1e5 % (a far-off model printed
+    every digit of its error)."""
+    e = error_pct(model, target)
+    return f"{e:+.1f} %" if abs(e) < 1e5 else f"{e:+.4g} %"
 
 
 def report_text(spec, result, source):
@@ -41,11 +53,14 @@ def report_text(spec, result, source):
              f"(maxeval {spec.maxeval}, xtol {spec.xtol:g}; stop: {result['stop_reason']})",
              "",
              "cost = sum of weight * log(model / target)^2: "
-             f"{result['initial_cost']:.6g} before, {result['cost']:.6g} after",
-             "", "## Parameters", "",
+             f"{result['initial_cost']:.6g} before, {result['cost']:.6g} after"]
+    if result["kept_start"]:
+        lines.append("(no evaluated point the model accepts cost less than the start: the fitted values are the "
+                     "start's)")
+    lines += ["", "## Parameters", "",
              "| parameter | path | before | fitted | bounds |", "|---|---|---|---|---|"]
     for p, x0, x in zip(spec.params, result["initial_x"], result["x"]):
-        lines.append(f"| {p['name']} | `{p['path']}` | {x0:.6g} | {x:.6g} | "
+        lines.append(f"| {_cell(p['name'])} | `{p['path']}` | {x0:.6g} | {x:.6g} | "
                      f"[{p['lower']:g}, {p['upper']:g}] {p['scale']} |")
     lines += ["", "## Targets", "",
               "G entries: p, q, r in (rad/s^2)/unit, thrust in (m/s^2)/unit; units rad (tilt, elevon), N (thrust)",
@@ -55,8 +70,8 @@ def report_text(spec, result, source):
               "|---|---|---|---|---|---|---|---|---|---|"]
     for t, m0, m in zip(spec.targets, result["initial_model"], result["model"]):
         lines.append(f"| {_target_name(t)} | {t['airspeed']:g} | {t['pitch_deg']:g} | {t['actuator']} -> {t['row']} "
-                     f"| {t['weight']:g} | {t['value']:.4g} | {m0:.4g} | {error_pct(m0, t['value']):+.1f} % "
-                     f"| {m:.4g} | {error_pct(m, t['value']):+.1f} % |")
+                     f"| {t['weight']:g} | {t['value']:.4g} | {m0:.4g} | {_pct(m0, t['value'])} "
+                     f"| {m:.4g} | {_pct(m, t['value'])} |")
     return "\n".join(lines) + "\n"
 
 
@@ -103,7 +118,7 @@ def add_parser(sub):
     c.add_argument("targets", metavar="TARGETS.toml",
                    help="targets file (see docs/tuning.md, experiments/calibration/modeling_targets.toml)")
     c.add_argument("--out", action=Once, help="output directory (default runs/calibrate/<targets file name>)")
-    c.add_argument("--params", action=Once, metavar="BASE.toml", help="base parameter file (replaces the file's [fit] base)")
+    c.add_argument("--params", action=Once, metavar="BASE.toml", help="base parameter file (replaces the file's [fit] base, which is then not read)")
     c.add_argument("--algorithm", action=Once, help="NLopt algorithm (replaces [fit] algorithm; default LN_BOBYQA)")
     c.add_argument("--maxeval", action=Once, help="cost evaluations (replaces [fit] maxeval; default 500)")
     c.set_defaults(func=cmd_calibrate)

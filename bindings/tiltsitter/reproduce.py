@@ -1274,9 +1274,13 @@ class Transition(Experiment):
 
         def ours(metric):
             return by[metric].ours if metric in by else "-"
+
+        def eff(v, d, key):  # "-" where no transition gave a value (as the other rows print it)
+            x = g[(v, d, key)]
+            return f"{x:.1f}" if x is not None and math.isfinite(x) else "-"
         rows.append(Row(self.name, "cross-check: the transitions scenario (calm, straight line)", "-",
-                        f"TRE tilt h->f {g[('tre', H, 'plant_tilt_eff')]:.1f}, f->h {g[('tre', F, 'plant_tilt_eff')]:.1f}; "
-                        f"E elevon h->f {g[('e', H, 'plant_elevon_eff')]:.1f}, f->h {g[('e', F, 'plant_elevon_eff')]:.1f}; "
+                        f"TRE tilt h->f {eff('tre', H, 'plant_tilt_eff')}, f->h {eff('tre', F, 'plant_tilt_eff')}; "
+                        f"E elevon h->f {eff('e', H, 'plant_elevon_eff')}, f->h {eff('e', F, 'plant_elevon_eff')}; "
                         f"f->h TRE tilt / E elevon {ours('forward to hover: TRE tilt more effective than E elevons')}; "
                         f"h->f tilt share {ours('hover -> forward: TRE relies predominantly on tilt')}; "
                         f"E f->h {ours('E completes forward -> hover')}", INFO))
@@ -1637,8 +1641,11 @@ def run(names, out, quick=False, params=None, jobs=1, log=print):
     t_start = time.monotonic()
     exps = [EXPERIMENTS[n](quick) for n in names]
     flights = [f for e in exps for f in e.flights()]
+    # Processes that fly (this one when jobs is 1): at most one per distinct flight.
+    workers = min(max(jobs, 1), len(set(flights)))
     log(f"reproduce: {len(exps)} experiment(s), {len(set(flights))} flight(s), "
-        f"{'quick' if quick else 'full'} mode, {jobs} worker(s)")
+        f"{'quick' if quick else 'full'} mode, {workers} worker(s)"
+        + (f" (--jobs {jobs})" if workers != jobs else ""))
     # A flight needs its log if any experiment analyses more than its summary.
     logged = {f for e in exps for f in e.flights() if f not in set(e.summary_only())}
     bare = {f for e in exps for f in e.summary_only()} - logged
@@ -1654,7 +1661,7 @@ def run(names, out, quick=False, params=None, jobs=1, log=print):
                            "rows": [r.__dict__ for r in rows], "figures": [f for f, _ in figs],
                            "data": data, "analysis_time_s": time.monotonic() - t0}
     counts = {v: sum(r.verdict == v for r in all_rows) for v in VERDICTS}
-    meta = {"quick": quick, "experiments": names, "flights": len(set(flights)), "jobs": jobs,
+    meta = {"quick": quick, "experiments": names, "flights": len(set(flights)), "jobs": jobs, "workers": workers,
             "params": str(params) if params else None, "factor_band": FACTOR_BAND, "verdict_counts": counts,
             "wall_time_s": time.monotonic() - t_start}
     (out / "metrics.json").write_text(json.dumps(_finite({"meta": meta, "experiments": metrics}), indent=2,
@@ -1687,8 +1694,8 @@ def _json(x):
 def _report(sections, rows, meta):
     c = meta["verdict_counts"]
     out = ["# tiltsitter reproduce: the paper's experiments, side by side", "",
-           f"Mode: {'quick' if meta['quick'] else 'full'}; {meta['flights']} flights; wall time "
-           f"{meta['wall_time_s']:.0f} s. Verdicts are computed from the numbers: a claim row agrees when the "
+           f"Mode: {'quick' if meta['quick'] else 'full'}; {meta['flights']} flights. "
+           f"Verdicts are computed from the numbers: a claim row agrees when the "
            f"paper's qualitative statement holds in our runs; a number row agrees when ours is within a factor "
            f"of {meta['factor_band']:g} of the paper's ('qualitative only' outside it). "
            f"A claim row is 'undetermined' when its truth hangs on a condition the paper does not report "

@@ -39,7 +39,9 @@ int IndexOf(const std::string& name, const char* const* names, int n) {
   return -1;
 }
 
-void ReadTargets(Reader& r, const toml::table& doc, std::vector<CalibrationTarget>& out) {
+// `where`: per accepted target, its index in [[targets]] and its table (for messages).
+void ReadTargets(Reader& r, const toml::table& doc, std::vector<CalibrationTarget>& out,
+                 std::vector<std::pair<size_t, const toml::table*>>& where) {
   const toml::node* n = doc.get("targets");
   const toml::array* a = n ? n->as_array() : nullptr;
   if (!a || a->empty()) {
@@ -93,8 +95,10 @@ void ReadTargets(Reader& r, const toml::table& doc, std::vector<CalibrationTarge
       ok = false;
     }
     if (r.Real(*t, P, "value", g.value, true)) {
-      if (g.value == 0) {
-        r.Error(t->get("value"), P + "value", " = 0: must be != 0 (the cost compares log(model / target))");
+      if (!(std::abs(g.value) >= kCalibrationMinValue && std::abs(g.value) <= kCalibrationMaxValue)) {
+        r.Error(t->get("value"), P + "value",
+                Reader::Show(*t->get("value")) + ": |value| must be in [" + Num(kCalibrationMinValue) + ", " +
+                    Num(kCalibrationMaxValue) + "] (G's units; the cost compares log(model / target))");
         ok = false;
       }
     } else {
@@ -103,8 +107,10 @@ void ReadTargets(Reader& r, const toml::table& doc, std::vector<CalibrationTarge
     if (t->get("weight")) {
       if (!r.Real(*t, P, "weight", g.weight)) {
         ok = false;
-      } else if (!(g.weight > 0)) {
-        r.Error(t->get("weight"), P + "weight", " = " + Num(g.weight) + ": must be > 0");
+      } else if (!(g.weight >= kCalibrationMinWeight && g.weight <= kCalibrationMaxWeight)) {
+        r.Error(t->get("weight"), P + "weight",
+                Reader::Show(*t->get("weight")) + ": must be in [" + Num(kCalibrationMinWeight) + ", " +
+                    Num(kCalibrationMaxWeight) + "]");
         ok = false;
       }
     }
@@ -117,6 +123,7 @@ void ReadTargets(Reader& r, const toml::table& doc, std::vector<CalibrationTarge
       continue;
     }
     out.push_back(g);
+    where.emplace_back(i, t);
   }
 }
 
@@ -135,7 +142,12 @@ CalibrationSpec LoadCalibration(const std::string& text, const std::string& orig
     if (const toml::table* f = fn->as_table()) {
       const std::string P = "fit.";
       r.Keys(*f, P, {"base", "algorithm", "maxeval", "xtol", "seed"});
-      internal::ReadBase(r, *f, P, s.base_path, s.base_toml, s.base);
+      if (overrides.base.empty()) {
+        internal::ReadBase(r, *f, P, s.base_path, s.base_toml, s.base);
+      } else {
+        std::string replaced;  // --params replaces it: the file it names is not read
+        r.Str(*f, P, "base", replaced);
+      }
       if (r.Str(*f, P, "algorithm", s.algorithm) && !FindAlgorithm(s.algorithm))
         r.Error(f->get("algorithm"), P + "algorithm",
                 " = \"" + s.algorithm + "\": unknown (choices: " + AlgorithmChoices() + ")");
@@ -180,7 +192,8 @@ CalibrationSpec LoadCalibration(const std::string& text, const std::string& orig
   const toml::table* pt = doc["params"].as_table();
   if (s.algorithm == "LN_BOBYQA" && pt && pt->size() == 1)
     r.errors.push_back(origin + ": algorithm = \"LN_BOBYQA\": needs at least 2 parameters (use LN_SBPLX or LN_COBYLA for one)");
-  ReadTargets(r, doc, s.targets);
+  std::vector<std::pair<size_t, const toml::table*>> target_where;
+  ReadTargets(r, doc, s.targets, target_where);
   if (r.errors.empty()) {
     // The start must be a valid configuration as a whole (cross-field rules).
     try {
@@ -188,13 +201,16 @@ CalibrationSpec LoadCalibration(const std::string& text, const std::string& orig
       // Every target is taken at a trim point: one that no thrust balances is no operating point.
       const AeroModel model(start.airframe);
       std::set<std::pair<double, double>> points;
-      for (const auto& g : s.targets) {
+      for (size_t k = 0; k < s.targets.size(); ++k) {
+        const auto& g = s.targets[k];
         if (!points.insert({g.airspeed, g.pitch_deg}).second) continue;
         if (SolveTrim(model, g.airspeed, g.pitch_deg * kDegToRad).balanced) continue;
-        r.errors.push_back(origin + ": targets at airspeed = " + Num(g.airspeed) + " m/s, pitch_deg = " +
-                           Num(g.pitch_deg) + ": no trim at the initial parameters (no thrust in [0, " +
-                           Num(start.airframe.rotor.max_thrust()) + "] N per rotor balances " +
-                           (g.airspeed < 1.0 ? "the weight" : "the force along the flight path") + " there)");
+        // Named at the first target of the point.
+        r.Error(target_where[k].second, "targets[" + std::to_string(target_where[k].first) + "]",
+                ": airspeed = " + Num(g.airspeed) + " m/s, pitch_deg = " + Num(g.pitch_deg) +
+                    ": no trim at the initial parameters (no thrust in [0, " + Num(start.airframe.rotor.max_thrust()) +
+                    "] N per rotor balances " + (g.airspeed < 1.0 ? "the weight" : "the force along the flight path") +
+                    " there)");
       }
     } catch (const ConfigError& e) {
       r.errors.push_back(origin + ": [params] initial point rejected: " + e.what());
@@ -208,24 +224,36 @@ CalibrationSpec LoadCalibrationFile(const std::string& path, const CalibrationOv
   return LoadCalibration(ReadTextFile(path), path, overrides);
 }
 
-std::vector<double> CalibrationModelValues(const SimConfig& config, const std::vector<CalibrationTarget>& targets) {
+namespace {
+
+// Entries of G at the targets, one trim per distinct operating point. With `require_trim`, empty as
+// soon as a point has no trim (no thrust in [0, max] balances it): no operating point to take G at.
+std::vector<double> ValuesAtTrims(const SimConfig& config, const std::vector<CalibrationTarget>& targets,
+                                  bool require_trim) {
   const AeroModel model(config.airframe);
-  // One trim per operating point, one finite-difference column per actuator used there.
   std::map<std::pair<double, double>, std::pair<TrimPoint, std::map<int, Eigen::Vector4d>>> points;
   std::vector<double> out;
   out.reserve(targets.size());
   for (const auto& g : targets) {
     auto it = points.find({g.airspeed, g.pitch_deg});
-    if (it == points.end())
+    if (it == points.end()) {
+      TrimPoint trim = SolveTrim(model, g.airspeed, g.pitch_deg * kDegToRad);
+      if (require_trim && !trim.balanced) return {};
       it = points.emplace(std::make_pair(g.airspeed, g.pitch_deg),
-                          std::make_pair(SolveTrim(model, g.airspeed, g.pitch_deg * kDegToRad),
-                                         std::map<int, Eigen::Vector4d>{})).first;
+                          std::make_pair(std::move(trim), std::map<int, Eigen::Vector4d>{})).first;
+    }
     auto& [trim, columns] = it->second;
     auto c = columns.find(g.actuator);
     if (c == columns.end()) c = columns.emplace(g.actuator, EffectivenessColumn(model, trim, g.actuator)).first;
     out.push_back(c->second[g.row]);
   }
   return out;
+}
+
+}  // namespace
+
+std::vector<double> CalibrationModelValues(const SimConfig& config, const std::vector<CalibrationTarget>& targets) {
+  return ValuesAtTrims(config, targets, false);
 }
 
 double CalibrationResidual(double model, double target) {
@@ -252,7 +280,7 @@ double RejectedCost(const std::vector<CalibrationTarget>& targets) {
   return w * kCalibrationRejectedResidual * kCalibrationRejectedResidual;
 }
 
-// Model values at x, or empty if the config rejects x.
+// Model values at x, or empty if the config rejects x or a target's operating point has no trim there.
 std::vector<double> ModelAt(const CalibrationSpec& spec, const std::vector<double>& x) {
   SimConfig c;
   try {
@@ -260,7 +288,7 @@ std::vector<double> ModelAt(const CalibrationSpec& spec, const std::vector<doubl
   } catch (const ConfigError&) {
     return {};
   }
-  return CalibrationModelValues(c, spec.targets);
+  return ValuesAtTrims(c, spec.targets, true);
 }
 
 double CostOf(const CalibrationSpec& spec, const std::vector<double>& model) {
@@ -273,6 +301,7 @@ struct FitData {
   const CalibrationSpec* spec;
   int evaluations = 0;
   bool budget_spent = false;  // stopped here at maxeval
+  bool found = false;         // best_x holds an evaluated point the model accepts (config valid, every trim)
   std::vector<double> best_x;
   double best_cost = 0;
   std::exception_ptr error;
@@ -289,8 +318,12 @@ double FitObjective(unsigned n, const double* u, double*, void* data) {
       return RejectedCost(d.spec->targets);
     }
     const std::vector<double> x = d.spec->space.FromUnit(std::vector<double>(u, u + n));
-    const double c = CalibrationCostAt(*d.spec, x);
-    if (d.evaluations++ == 0 || c < d.best_cost) {
+    const std::vector<double> model = ModelAt(*d.spec, x);
+    const double c = CostOf(*d.spec, model);
+    ++d.evaluations;
+    // A rejected point (the config refuses it, a target has no trim) is never the fit.
+    if (!model.empty() && std::isfinite(CalibrationCost(model, d.spec->targets)) && (!d.found || c < d.best_cost)) {
+      d.found = true;
       d.best_cost = c;
       d.best_x = x;
     }
@@ -339,9 +372,13 @@ CalibrationResult Calibrate(const CalibrationSpec& spec) {
   if (d.error) std::rethrow_exception(d.error);
   res.stop_reason = internal::ResultName(d.budget_spent ? nlopt::MAXEVAL_REACHED : r);
   res.evaluations = d.evaluations;
-  res.x = d.evaluations > 0 ? d.best_x : res.initial_x;
-  res.model = ModelAt(spec, res.x);
-  res.cost = CostOf(spec, res.model);
+  // The start is a candidate too (LoadCalibration checked it is valid and trimmed): a fit never ends
+  // worse than where it began (a start a bound's step away is moved before it is evaluated, and
+  // GN_DIRECT_L starts at the centre of the box); on a tie the start is kept.
+  res.kept_start = !(d.found && d.best_cost < res.initial_cost);
+  res.x = res.kept_start ? res.initial_x : d.best_x;
+  res.model = res.kept_start ? res.initial_model : ModelAt(spec, res.x);
+  res.cost = res.kept_start ? res.initial_cost : CostOf(spec, res.model);
   return res;
 }
 

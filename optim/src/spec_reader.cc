@@ -75,9 +75,19 @@ void Reader::Error(const toml::node* n, const std::string& key, const std::strin
 std::string Reader::Show(const toml::node& n) {
   if (auto s = n.value<std::string>()) return " = \"" + Printable(*s) + "\"";
   if (n.is_integer()) return " = " + std::to_string(*n.value<std::int64_t>());
-  if (auto d = n.value<double>()) return " = " + Num(*d);
+  if (n.is_floating_point()) {
+    const double d = *n.value<double>();
+    std::string t = Num(d);
+    // A whole float as the file wrote it (5.0, not 5: an integer key refuses it for being a float).
+    if (std::isfinite(d) && t.find_first_of(".eE") == std::string::npos) t += ".0";
+    return " = " + t;
+  }
+  if (n.is_boolean()) return *n.value<bool>() ? " = true" : " = false";
   if (n.is_array()) return " = [...]";
   if (n.is_table()) return " = {...}";
+  if (n.is_date()) return " = (a date)";
+  if (n.is_time()) return " = (a time)";
+  if (n.is_date_time()) return " = (a date-time)";
   return "";
 }
 

@@ -124,9 +124,18 @@ TEST(Calibration, BadFilesNameFileLineKeyValueAndRule) {
   ExpectError(Replace(Tiny(), "value = 13.1", "value = nan"), {"bad.toml:17:", "targets[0].value", "must be finite"});
   // A target where no thrust trims the aircraft (upright at 16 m/s) is no operating point.
   ExpectError(Replace(Tiny(), "pitch_deg = -83.0", "pitch_deg = 0.0"),
-              {"bad.toml:", "airspeed = 16 m/s, pitch_deg = 0", "no trim at the initial parameters"});
-  ExpectError(Replace(Tiny(), "value = 13.1", "value = 0.0"), {"bad.toml:17:", "targets[0].value", "= 0", "!= 0"});
-  ExpectError(Replace(Tiny(), "weight = 2.0", "weight = -1.0"), {"targets[1].weight", "= -1", "must be > 0"});
+              {"bad.toml:18:", "targets[1]: airspeed = 16 m/s, pitch_deg = 0", "no trim at the initial parameters"});
+  ExpectError(Replace(Tiny(), "value = 13.1", "value = 0.0"),
+              {"bad.toml:17:", "targets[0].value", "= 0.0", "|value| must be in [1e-06, 1e+06]"});
+  // Values and weights whose squared log errors overflow or vanish in double precision.
+  ExpectError(Replace(Tiny(), "value = 13.1", "value = 5e-324"), {"targets[0].value", "= 5e-324", "|value| must be in"});
+  ExpectError(Replace(Tiny(), "value = 13.1", "value = -2e6"), {"targets[0].value", "= -2e+06", "|value| must be in"});
+  ExpectError(Replace(Tiny(), "weight = 2.0", "weight = -1.0"), {"targets[1].weight", "= -1.0", "must be in [1e-06, 1e+06]"});
+  ExpectError(Replace(Tiny(), "weight = 2.0", "weight = 1e308"), {"targets[1].weight", "= 1e+308", "must be in"});
+  ExpectError(Replace(Tiny(), "weight = 2.0", "weight = 5e-324"), {"targets[1].weight", "= 5e-324", "must be in"});
+  // The value as the file wrote it: a boolean, a whole float where an integer is needed.
+  ExpectError(Replace(Tiny(), "value = 13.1", "value = true"), {"targets[0].value", "= true", "must be a number"});
+  ExpectError(Replace(Tiny(), "maxeval = 50", "maxeval = 5.0"), {"bad.toml:3:", "fit.maxeval = 5.0", "must be an integer"});
   ExpectError(Replace(Tiny(), "airspeed = 16.0", "airspeed = -3.0"), {"targets[1].airspeed", "= -3", "must be in [0, 50]"});
   ExpectError(Replace(Tiny(), "pitch_deg = -83.0", "pitch_deg = 270.0"), {"targets[1].pitch_deg", "= 270"});
   ExpectError(Replace(Tiny(), "row = \"r\"", "row = \"q\"\nvalue2 = 1"), {"targets[1].value2", "unknown key"});
@@ -241,6 +250,65 @@ TEST(Calibration, RespectsTheBounds) {
     EXPECT_LE(r.cost, r.initial_cost) << alg;     // the fit is the best evaluation
     EXPECT_LE(r.evaluations, 150) << alg;
   }
+}
+
+// The start is a candidate: a fit never ends above the cost it began with, and keeps the start on a
+// tie. BOBYQA moves a start within its first step (a tenth of the cube) of a bound before evaluating
+// it (jet_turning 0.95 of [0.1, 1]), and GN_DIRECT_L begins at the centre of the box.
+TEST(Calibration, NeverEndsWorseThanItsStart) {
+  for (const char* fit : {"maxeval = 1\n", "maxeval = 2\n", "algorithm = \"GN_DIRECT_L\"\nmaxeval = 5\n"}) {
+    // Targets at the start itself: every evaluation elsewhere costs more.
+    const CalibrationSpec s = LoadCalibration(SyntheticTargets({0.3, 0.95, 0.8}, fit), "at_start.toml");
+    const CalibrationResult r = Calibrate(s);
+    EXPECT_GT(r.evaluations, 0) << fit;
+    EXPECT_TRUE(r.kept_start) << fit;
+    EXPECT_EQ(r.x, s.space.Initial()) << fit;
+    EXPECT_EQ(r.cost, 0.0) << fit;
+    EXPECT_EQ(r.model, r.initial_model) << fit;
+  }
+  // One evaluation away from the truth improves on nothing it did not evaluate.
+  const CalibrationSpec s = LoadCalibration(SyntheticTargets(kTruth, "maxeval = 1\n"), "one.toml");
+  const CalibrationResult r = Calibrate(s);
+  EXPECT_LE(r.cost, r.initial_cost);
+  EXPECT_EQ(r.kept_start, r.x == s.space.Initial());
+  // A real fit does not keep the start.
+  const CalibrationResult f = Calibrate(LoadCalibration(SyntheticTargets(kTruth, "maxeval = 200\n"), "f.toml"));
+  EXPECT_FALSE(f.kept_start);
+  EXPECT_LT(f.cost, f.initial_cost);
+}
+
+// A parameter set where a target's operating point has no trim is no operating point: it costs the
+// rejected cost and is never the fit, whatever it would have given at the thrust's bound.
+TEST(Calibration, PointsWithoutTrimAreRejected) {
+  // Thrust per N in forward flight at 40 m/s: the drag grows with cd0 until the rotors cannot hold
+  // the speed (the trim's thrust stops at its bound). The target asks for the value at a large cd0.
+  const auto trimmed = [](double cd0) {
+    const SimConfig c = ApplyOverrides(SimConfig{}, {{"aero.cd0", cd0}}, "t");
+    const AeroModel m(c.airframe);
+    return SolveTrim(m, 40.0, -90.0 * kDegToRad);
+  };
+  double limit = 0.005;  // the largest cd0 in the box with a trim
+  while (limit < 0.3 && trimmed(limit + 0.005).balanced) limit += 0.005;
+  ASSERT_LT(limit, 0.29) << "40 m/s trims over the whole box: the test needs a point without trim";
+  ASSERT_TRUE(trimmed(0.005).balanced);
+  const std::string text =
+      "[fit]\nalgorithm = \"GN_DIRECT_L\"\nmaxeval = 100\n"
+      "[params.cd0]\npath = \"aero.cd0\"\nlower = 0.005\nupper = 0.3\ninitial = 0.005\n"
+      "[[targets]]\nairspeed = 40.0\npitch_deg = -90.0\nactuator = \"thrust_L\"\nrow = \"thrust\"\nvalue = " +
+      Num(CalibrationModelValues(ApplyOverrides(SimConfig{}, {{"aero.cd0", 0.29}}, "t"),
+                                 LoadCalibration("[fit]\nalgorithm = \"LN_SBPLX\"\n[params.cd0]\npath = \"aero.cd0\"\nlower = 0.005\nupper = 0.3\n"
+                                                 "[[targets]]\nairspeed = 40.0\npitch_deg = -90.0\nactuator = "
+                                                 "\"thrust_L\"\nrow = \"thrust\"\nvalue = 1.0\n",
+                                                 "probe.toml").targets)[0]) +
+      "\n";
+  const CalibrationSpec s = LoadCalibration(text, "notrim.toml");
+  EXPECT_FALSE(trimmed(0.29).balanced);
+  EXPECT_EQ(CalibrationCostAt(s, {0.29}), kCalibrationRejectedResidual * kCalibrationRejectedResidual);
+  EXPECT_LT(CalibrationCostAt(s, {0.005}), kCalibrationRejectedResidual * kCalibrationRejectedResidual);
+  const CalibrationResult r = Calibrate(s);
+  EXPECT_LE(r.x[0], limit + 0.005);
+  EXPECT_TRUE(trimmed(r.x[0]).balanced) << r.x[0];
+  EXPECT_LE(r.cost, r.initial_cost);
 }
 
 TEST(Calibration, IsDeterministic) {

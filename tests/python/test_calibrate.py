@@ -134,6 +134,47 @@ def test_params_base_file_is_kept_in_the_fit(tmp_path):
     assert re.search(r'^variant = "e"', text, re.M) and re.search(r"^wash_span_factor = 1\.7\b", text, re.M)
 
 
+def test_a_replaced_base_is_not_read(tmp_path):
+    """--params replaces [fit] base: the file it named need not exist."""
+    p = tiny(tmp_path, TINY.replace("[fit]\n", '[fit]\nbase = "moved_away.toml"\n'))
+    base = tmp_path / "base.toml"
+    base.write_text("[aero]\nwash_span_factor = 1.7\n")
+    r = run("calibrate", p, "--out", tmp_path / "nobase")
+    assert r.returncode == 1 and "fit.base" in r.stderr and "moved_away.toml" in r.stderr
+    r = run("calibrate", p, "--out", tmp_path / "cal", "--params", base, "--maxeval", "5")
+    assert r.returncode == 0, r.stderr
+    assert "wash_span_factor = 1.7" in (tmp_path / "cal" / "fitted.toml").read_text()
+
+
+def test_a_fit_that_finds_nothing_better_keeps_the_start_and_says_so(tmp_path):
+    """Targets at the start's own values: every evaluation costs more, so the fit is the start."""
+    G, _ = tiltsitter.effectiveness(tiltsitter.SimConfig(), 0.0, 0.0)
+    text = TINY
+    for act, row, old in (("elevon_L", "q", "13.1"), ("elevon_L", "r", "15.7"), ("tilt_L", "q", "63.6")):
+        text = text.replace(f"value = {old}\n", f"value = {float(G[ROWS[row], tiltsitter.ACTUATOR_NAMES.index(act)])!r}\n")
+    out = tmp_path / "cal"
+    r = run("calibrate", tiny(tmp_path, text), "--out", out, "--maxeval", "3")
+    assert r.returncode == 0, r.stderr
+    report = (out / "calibration.md").read_text()
+    assert "3 evaluations" in report and "0 before, 0 after" in report
+    assert "the fitted values are the start's" in report
+    defaults = {f["path"]: f["value"] for f in tiltsitter.SimConfig().fields()}
+    x = fitted_values((out / "fitted.toml").read_text())
+    assert x == {"flap_efficiency": defaults["aero.flap_efficiency"], "jet_turning": defaults["aero.jet_turning"]}
+
+
+def test_report_cells_keep_the_table(tmp_path):
+    """A description with a `|` or a line break stays in its cell."""
+    text = TINY.replace('description = "hover elevon yaw"', 'description = """hover | elevon\nyaw"""')
+    out = tmp_path / "cal"
+    r = run("calibrate", tiny(tmp_path, text), "--out", out, "--maxeval", "3")
+    assert r.returncode == 0, r.stderr
+    rows = [line for line in (out / "calibration.md").read_text().splitlines() if " -> " in line and "m/s" not in line]
+    assert len(rows) == 3
+    assert all(len(re.split(r"(?<!\\)\|", line)) == 12 for line in rows), rows  # 10 cells
+    assert "hover \\| elevon yaw" in rows[1]
+
+
 def _replace(old, new, count=1):
     assert old in TINY, old
     return TINY.replace(old, new, count)
@@ -147,7 +188,7 @@ BAD = [
     (_replace('actuator = "tilt_L"', 'actuator = "tilt_X"'), ["targets[2].actuator", "tilt_X", "unknown actuator"]),
     (_replace('row = "r"', 'row = "yaw"'), ["targets[1].row", "yaw", "unknown row"]),
     (_replace("value = 13.1", "value = nan"), ["targets[0].value", "nan", "must be finite"]),
-    (_replace("value = 13.1", "value = 0.0"), ["targets[0].value", "= 0", "must be != 0"]),
+    (_replace("value = 13.1", "value = 0.0"), ["targets[0].value", "= 0.0", "|value| must be in [1e-06, 1e+06]"]),
     (TINY[:TINY.index("[[targets]]")] + "targets = []\n", ["[[targets]]", "missing or empty"]),
     (TINY[:TINY.index("[[targets]]")], ["[[targets]]", "missing or empty"]),
     (_replace('"LN_BOBYQA"', '"LN_FOO"'), ["fit.algorithm", "LN_FOO", "unknown (choices:"]),

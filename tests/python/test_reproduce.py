@@ -195,6 +195,32 @@ def test_same_result_in_process_and_serial(quick, tmp_path):
     assert [r.__dict__ for r in rows] == m["experiments"]["sharp_turn"]["rows"]
 
 
+def test_report_and_figures_are_the_same_for_any_jobs(tmp_path):
+    """report.md and the PNGs byte for byte, metrics.json but for its times and worker counts."""
+    outs = {}
+    for jobs in (1, 2, 3):
+        outs[jobs] = tmp_path / f"jobs{jobs}"
+        outs[jobs].mkdir()
+        rp.run(["roll"], outs[jobs], quick=True, jobs=jobs, log=lambda s: None)
+    files = sorted(p.name for p in outs[1].iterdir())
+    assert "report.md" in files and any(f.endswith(".png") for f in files)
+    metrics = {}
+    for jobs, out in outs.items():
+        assert sorted(p.name for p in out.iterdir()) == files
+        for f in files:
+            if f != "metrics.json":
+                assert (out / f).read_bytes() == (outs[1] / f).read_bytes(), (jobs, f)
+        m = json.loads((out / "metrics.json").read_text())
+        n = m["meta"]["flights"]
+        assert n >= 2 and m["meta"]["jobs"] == jobs and m["meta"]["workers"] == min(jobs, n)
+        for k in ("jobs", "workers", "wall_time_s"):
+            m["meta"].pop(k)
+        for e in m["experiments"].values():
+            assert e.pop("analysis_time_s") >= 0
+        metrics[jobs] = m
+    assert metrics[1] == metrics[2] == metrics[3]
+
+
 def test_bad_input_leaves_no_output(tmp_path):
     out = tmp_path / "never"
     r = run("reproduce", "nonsense", "--quick", "--out", str(out))

@@ -17,14 +17,19 @@ namespace tiltsitter::optim {
 // Rows of G by name: p, q, r ((rad/s^2)/unit), thrust ((m/s^2)/unit).
 inline constexpr const char* kEffectivenessRows[4] = {"p", "q", "r", "thrust"};
 
+// Bounds of a target's |value| and weight: beyond them the weighted squared log
+// errors overflow or vanish in double precision, and the fit has nothing to compare.
+inline constexpr double kCalibrationMinValue = 1e-6, kCalibrationMaxValue = 1e6;
+inline constexpr double kCalibrationMinWeight = 1e-6, kCalibrationMaxWeight = 1e6;
+
 struct CalibrationTarget {
   std::string description;
   double airspeed = 0.0;   // m/s, trim point (SolveTrim)
   double pitch_deg = 0.0;  // deg, trim point (0 hover, -90 forward flight)
   int actuator = 0;        // column of G (kActuatorNames order)
   int row = 0;             // row of G (kEffectivenessRows order)
-  double value = 1.0;      // target entry of G in G's units, finite and != 0
-  double weight = 1.0;     // > 0
+  double value = 1.0;      // target entry of G in G's units, |value| in [kCalibrationMinValue, kCalibrationMaxValue]
+  double weight = 1.0;     // in [kCalibrationMinWeight, kCalibrationMaxWeight]
 };
 
 struct CalibrationSpec {
@@ -53,7 +58,8 @@ CalibrationSpec LoadCalibration(const std::string& text, const std::string& orig
                                 const CalibrationOverrides& overrides = {});
 CalibrationSpec LoadCalibrationFile(const std::string& path, const CalibrationOverrides& overrides = {});
 
-// Entries of G at the targets (one trim per distinct operating point) for `config`.
+// Entries of G at the targets (one trim per distinct operating point) for `config`. A point that
+// no thrust trims is taken at SolveTrim's bound; the fit rejects such points (Calibrate).
 std::vector<double> CalibrationModelValues(const SimConfig& config, const std::vector<CalibrationTarget>& targets);
 
 // Residual of one target: log(model / target) while model / target >
@@ -64,8 +70,9 @@ inline constexpr double kCalibrationMinRatio = 1e-6;
 double CalibrationResidual(double model, double target);
 // Sum of weight * residual^2 over the targets.
 double CalibrationCost(const std::vector<double>& model, const std::vector<CalibrationTarget>& targets);
-// Residual assigned to every target at a point the config rejects (or where
-// the model is not finite): above any residual of a finite model.
+// Residual assigned to every target at a point the config rejects, where a
+// target's operating point has no trim, or where the model is not finite
+// (Calibrate never takes such a point as the fit).
 inline constexpr double kCalibrationRejectedResidual = 1e3;
 // Cost at x (file units, space order).
 double CalibrationCostAt(const CalibrationSpec& spec, const std::vector<double>& x);
@@ -76,10 +83,13 @@ struct CalibrationResult {
   double initial_cost = 0.0, cost = 0.0;
   int evaluations = 0;
   std::string stop_reason;                     // NLopt's result
+  bool kept_start = false;                     // no accepted evaluation cost less than the start: x = initial_x
 };
 
 // Minimises CalibrationCostAt from the parameters' initial point; the fit is
-// the lowest-cost evaluation (the earliest on ties). Deterministic.
+// the lowest-cost evaluation the model accepts (valid config, every target's
+// point trimmed; the earliest on ties), or the start if none costs less.
+// Deterministic.
 CalibrationResult Calibrate(const CalibrationSpec& spec);
 
 // The base file with the fitted values x, loadable by `fly --params`.
