@@ -76,6 +76,16 @@ PYBIND11_MODULE(_core, m) {
       .def("copy", [](const SimConfig& c) { return SimConfig(c); }, "An independent copy.")
       .def("__copy__", [](const SimConfig& c) { return SimConfig(c); })
       .def("__deepcopy__", [](const SimConfig& c, py::dict) { return SimConfig(c); }, py::arg("memo"))
+      // Pickled as its TOML text (every field, shortest round-trip decimals: the same bits back), so
+      // env factories that take a SimConfig reach spawned processes (AsyncVectorEnv, SubprocVecEnv).
+      .def(py::pickle([](SimConfig& c) { return py::make_tuple(ToToml(c, "")); },
+                      [](const py::tuple& state) {
+                        if (state.size() != 1 || !py::isinstance<py::str>(state[0]))
+                          throw std::runtime_error("SimConfig pickle state: expected (TOML text,)");
+                        SimConfig c;
+                        LoadToml(state[0].cast<std::string>(), "<pickled SimConfig>", c);
+                        return c;
+                      }))
       .def("load_file", [](SimConfig& c, const std::string& path) { LoadTomlFile(path, c); }, py::arg("path"),
            "Override fields from a TOML file (partial). Raises ConfigError naming file, key, value, rule.")
       .def("load_string", [](SimConfig& c, const std::string& text, const std::string& origin) { LoadToml(text, origin, c); },

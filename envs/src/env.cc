@@ -55,6 +55,14 @@ Env::Env(const EnvConfig& config) : config_(config) {
   ObservationBounds(*task_, act_dim_, &obs_low_, &obs_high_);
   action_.assign(act_dim_, 0.0f);
   prev_action_.assign(act_dim_, 0.0f);
+  if (!(control_dt() <= task_->common().episode_time)) {
+    // One step would fly past the truncation time (a 0.01 Hz control rate stepped 100 s of a 10 s
+    // episode, and nothing could interrupt it).
+    throw ConfigError("control period " + ShortestDecimal(control_dt()) + " s (" +
+                      std::to_string(config_.physics_steps_per_action) + " physics steps) is longer than the episode: " +
+                      "task_options episode_time = " + ShortestDecimal(task_->common().episode_time) +
+                      " s (" + config_.task + "); raise the control rate or the episode time");
+  }
   max_steps_ = std::max<std::int64_t>(1, std::llround(task_->common().episode_time / control_dt()));
   Seed(0);
 }

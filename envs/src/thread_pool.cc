@@ -4,15 +4,30 @@
 #include <string>
 #include <utility>
 
+#include <unistd.h>
+
 namespace tiltsitter::envs {
 
-ThreadPool::ThreadPool(int num_threads) {
+ThreadPool::ThreadPool(int num_threads)
+    : sync_(std::make_unique<Sync>()),
+      mutex_(sync_->mutex),
+      start_cv_(sync_->start_cv),
+      done_cv_(sync_->done_cv),
+      owner_pid_(getpid()) {
   if (num_threads < 1) throw std::invalid_argument("num_threads = " + std::to_string(num_threads) + ": must be >= 1");
   workers_.reserve(num_threads - 1);
   for (int i = 1; i < num_threads; ++i) workers_.emplace_back([this] { WorkerLoop(); });
 }
 
 ThreadPool::~ThreadPool() {
+  if (getpid() != owner_pid_) {
+    // A child of fork(): the workers are the parent's threads, which do not run here (joining them
+    // would wait forever, and the mutex may have been held at the fork). Their handles and the
+    // synchronisation objects are left as they are, in memory never freed.
+    new std::vector<std::thread>(std::move(workers_));
+    static_cast<void>(sync_.release());
+    return;
+  }
   {
     std::lock_guard<std::mutex> lock(mutex_);
     stop_ = true;
@@ -38,6 +53,10 @@ void ThreadPool::Drain() {
 void ThreadPool::Run(int n, void (*fn)(void*, int), void* ctx) {
   if (n <= 0) return;
   const bool parallel = !workers_.empty() && n > 1;
+  if (parallel && getpid() != owner_pid_)
+    throw std::runtime_error("the thread pool's " + std::to_string(workers_.size()) + " worker thread(s) belong to process " +
+                             std::to_string(owner_pid_) + ", and this is its child " + std::to_string(getpid()) +
+                             " after fork(), which has none: make the env in the child, or use num_threads = 1");
   {
     std::lock_guard<std::mutex> lock(mutex_);
     fn_ = fn;

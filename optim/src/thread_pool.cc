@@ -2,6 +2,10 @@
 
 #include <algorithm>
 #include <exception>
+#include <stdexcept>
+#include <string>
+
+#include <unistd.h>
 
 namespace tiltsitter::optim {
 
@@ -14,13 +18,22 @@ struct ThreadPool::Batch {
   std::condition_variable finished;
 };
 
-ThreadPool::ThreadPool(int threads) {
+ThreadPool::ThreadPool(int threads)
+    : sync_(std::make_unique<Sync>()), mu_(sync_->mu), cv_(sync_->cv), owner_pid_(getpid()) {
   if (threads <= 0) threads = std::max(1u, std::thread::hardware_concurrency());
   workers_.reserve(threads);
   for (int i = 0; i < threads; ++i) workers_.emplace_back([this] { Work(); });
 }
 
 ThreadPool::~ThreadPool() {
+  if (getpid() != owner_pid_) {
+    // A child of fork(): the workers are the parent's threads, which do not run here (joining them
+    // would wait forever, and the mutex may have been held at the fork). Their handles and the
+    // synchronisation objects are left as they are, in memory never freed.
+    new std::vector<std::thread>(std::move(workers_));
+    static_cast<void>(sync_.release());
+    return;
+  }
   {
     std::lock_guard<std::mutex> lock(mu_);
     stop_ = true;
@@ -31,6 +44,10 @@ ThreadPool::~ThreadPool() {
 
 void ThreadPool::ParallelFor(std::size_t n, const std::function<void(std::size_t)>& fn) {
   if (n == 0) return;
+  if (getpid() != owner_pid_)
+    throw std::runtime_error("the thread pool's " + std::to_string(workers_.size()) + " worker thread(s) belong to process " +
+                             std::to_string(owner_pid_) + ", and this is its child " + std::to_string(getpid()) +
+                             " after fork(), which has none: make the tuner in the child");
   Batch b;
   b.fn = &fn;
   b.n = n;

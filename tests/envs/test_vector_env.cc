@@ -3,12 +3,16 @@
 // in the determinism suite (tests/determinism).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
+#include "../fork_test_util.h"
 #include "env_test_util.h"
 #include "tiltsitter/envs/thread_pool.h"
 #include "tiltsitter/envs/vector_env.h"
@@ -17,6 +21,7 @@ namespace tiltsitter::envs {
 namespace {
 
 using testing::ConfigFor;
+using tiltsitter::testing::InForkedChild;
 
 TEST(Env, StepBeforeTheFirstResetIsRefusedInEveryActionMode) {
   // The residual mode's baseline exists only after a reset; no mode may step a plant that no
@@ -71,6 +76,41 @@ TEST(ThreadPool, AThrowingIndexIsRethrownAfterEveryThreadLeftAndTheOthersRun) {
     pool.ParallelFor(100, ok);
     for (int x : v) sum += x;
     EXPECT_EQ(sum, 4950);
+  }
+}
+
+TEST(ThreadPool, AChildOfForkGetsAnErrorInsteadOfWaitingForWorkersItDoesNotHave) {
+  for (int threads : {1, 2, 4}) {
+    ThreadPool pool(threads);
+    std::vector<int> v(8, 0);
+    auto fill = [&](int i) { v[i] = 1; };
+    pool.ParallelFor(8, fill);  // the workers exist and have run
+    const int code = InForkedChild([&] {
+      std::vector<int> w(8, 0);
+      auto f = [&](int i) { w[i] = 1; };
+      try {
+        pool.ParallelFor(8, f);
+      } catch (const std::runtime_error& e) {
+        return std::string(e.what()).find("after fork()") != std::string::npos ? 10 : 11;
+      }
+      return w == std::vector<int>(8, 1) ? 20 : 21;  // run on the calling thread alone
+    });
+    EXPECT_EQ(code, threads == 1 ? 20 : 10) << threads;
+    // The child may destroy the pool: it does not wait for the parent's threads, which wait on
+    // the pool's condition variable (after a job and a pause, so that they are waiting there).
+    auto* heap = new ThreadPool(threads);
+    heap->ParallelFor(8, fill);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    EXPECT_EQ(InForkedChild([&] {
+                delete heap;
+                return 0;
+              }),
+              0)
+        << threads;
+    delete heap;
+    std::fill(v.begin(), v.end(), 0);
+    pool.ParallelFor(8, fill);  // the parent's pool is untouched
+    EXPECT_EQ(v, std::vector<int>(8, 1));
   }
 }
 

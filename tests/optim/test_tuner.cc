@@ -4,13 +4,18 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 
+
+
+#include "../fork_test_util.h"
 #include "tiltsitter/model/config_io.h"
 #include "tiltsitter/optim/objective.h"
 #include "tiltsitter/optim/space.h"
@@ -299,6 +304,32 @@ TEST(ThreadPool, RunsEveryIndexOnceAndRethrows) {
     pool.ParallelFor(7, [&](std::size_t) { n++; });
     EXPECT_EQ(n.load(), 7);
   }
+}
+
+TEST(ThreadPool, AChildOfForkGetsAnErrorInsteadOfWaitingForWorkersItDoesNotHave) {
+  ThreadPool pool(2);
+  std::atomic<int> n{0};
+  pool.ParallelFor(4, [&](std::size_t) { n++; });
+  EXPECT_EQ(tiltsitter::testing::InForkedChild([&] {
+              try {
+                pool.ParallelFor(4, [](std::size_t) {});
+              } catch (const std::runtime_error& e) {
+                return std::string(e.what()).find("after fork()") != std::string::npos ? 10 : 11;
+              }
+              return 20;
+            }),
+            10);
+  auto* heap = new ThreadPool(2);
+  heap->ParallelFor(4, [](std::size_t) {});  // its worker then waits on the pool's condition variable
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  EXPECT_EQ(tiltsitter::testing::InForkedChild([&] {
+              delete heap;
+              return 0;
+            }),
+            0);
+  delete heap;
+  pool.ParallelFor(4, [&](std::size_t) { n++; });
+  EXPECT_EQ(n.load(), 8);
 }
 
 TEST(Objective, BaselineCostsOneAndFailuresAreFiniteAndGraded) {

@@ -1,5 +1,8 @@
 """Gymnasium contract of the tiltsitter envs: check_env, make_vec, next-step
 autoreset, determinism across thread counts, validation of actions and kwargs."""
+import subprocess
+import sys
+import textwrap
 import warnings
 
 import gymnasium as gym
@@ -224,7 +227,7 @@ def test_next_step_autoreset():
 
 
 def test_returned_views_stay_valid_for_one_more_call():
-    venv = TiltsitterVectorEnv(num_envs=2, task="Hover", num_threads=1)
+    venv = TiltsitterVectorEnv(num_envs=2, task="Hover", num_threads=1, copy=False)
     obs0, _ = venv.reset(seed=0)
     kept = obs0.copy()
     obs1, *_ = venv.step(np.zeros((2, 6), dtype=np.float32))
@@ -683,14 +686,109 @@ def test_vector_views_are_read_only():
     """A masked reset keeps the other rows from the buffers the views show: an in-place edit of a
     returned array used to come back in a later call. The views are read-only; copy=True gives
     arrays of one's own."""
-    venv = gym.make_vec("tiltsitter/Hover-v0", num_envs=3, vectorization_mode="vector_entry_point")
+    venv = gym.make_vec("tiltsitter/Hover-v0", num_envs=3, vectorization_mode="vector_entry_point", copy=False)
     obs, _ = venv.reset(seed=0)
     obs2, _, _, _, info = venv.step(np.zeros((3, 6), np.float32))
     for a in (obs, obs2, info["p_W"]):
         with pytest.raises(ValueError, match="read-only"):
             a[0] = 123
-    own = gym.make_vec("tiltsitter/Hover-v0", num_envs=3, vectorization_mode="vector_entry_point", copy=True)
+    own = gym.make_vec("tiltsitter/Hover-v0", num_envs=3, vectorization_mode="vector_entry_point")  # copies
     o, _ = own.reset(seed=0)
     o[:] = 123  # the caller's array
     kept, _ = own.reset(options={"reset_mask": np.array([True, False, False])})
     assert not (kept[1:] == 123).any()
+
+
+def test_by_default_every_call_returns_arrays_of_the_callers_own():
+    """A replay buffer keeps what it is given, and gymnasium's in-place vector wrappers work."""
+    venv = gym.make_vec("tiltsitter/Hover-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    obs, _ = venv.reset(seed=0)
+    kept = [obs]
+    for _ in range(4):
+        obs, reward, term, trunc, info = venv.step(np.zeros((2, 6), np.float32))
+        kept.append(obs)
+    assert all(not np.shares_memory(a, b) for i, a in enumerate(kept) for b in kept[i + 1:])
+    assert all(a.flags.writeable for a in kept) and info["p_W"].flags.writeable
+    # The stored observations are the ones each call returned: replaying the same seed gives them again.
+    again = gym.make_vec("tiltsitter/Hover-v0", num_envs=2, vectorization_mode="vector_entry_point", copy=False)
+    o, _ = again.reset(seed=0)
+    assert np.array_equal(o, kept[0])
+    for k in range(1, 5):
+        o, *_ = again.step(np.zeros((2, 6), np.float32))
+        assert np.array_equal(o, kept[k])
+    from gymnasium.wrappers import vector as vw
+    wrapped = vw.ClipReward(vw.FlattenObservation(gym.make_vec("tiltsitter/Hover-v0", num_envs=2,
+                                                               vectorization_mode="vector_entry_point")), 0.0, 1.0)
+    wrapped.reset(seed=0)
+    _, r, *_ = wrapped.step(np.zeros((2, 6), np.float32))
+    assert ((0.0 <= r) & (r <= 1.0)).all()
+
+
+def test_a_seed_list_may_mix_large_and_small_seeds():
+    venv = TiltsitterVectorEnv(num_envs=2, task="Hover")
+    a, _ = venv.reset(seed=[0, 2**64 - 1])
+    single = gym.make("tiltsitter/Hover-v0")
+    assert np.array_equal(a[0], single.reset(seed=0)[0]) and np.array_equal(a[1], single.reset(seed=2**64 - 1)[0])
+    for bad in ([0, 2**64], [0, -1], [0, 1.0], [0, True], [0], np.array([0.0, 1.0])):
+        with pytest.raises(ValueError, match=r"ints in \[0, 2\^64\)"):
+            venv.reset(seed=bad)
+    with pytest.raises(TypeError):
+        venv.reset(seed=object())
+
+
+def test_a_vector_env_in_a_child_of_fork_says_so_instead_of_hanging(tmp_path):
+    """The pool's threads stay with the parent: a step in the child raises, and the child's exit
+    (which drops the env) does not wait for them."""
+    script = tmp_path / "fork_child.py"
+    script.write_text(textwrap.dedent("""
+        import os, sys
+        import numpy as np
+        import gymnasium as gym
+        import tiltsitter  # noqa: F401
+        for threads in (1, 2):
+            venv = gym.make_vec("tiltsitter/Hover-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                                num_threads=threads)
+            venv.reset(seed=0)
+            venv.step(np.zeros((2, 6), np.float32))
+            pid = os.fork()
+            if pid == 0:
+                try:
+                    venv.step(np.zeros((2, 6), np.float32))
+                    print(f"child {threads}: stepped", flush=True)
+                except RuntimeError as e:
+                    print(f"child {threads}: RuntimeError {e}", flush=True)
+                sys.exit(0)  # interpreter shutdown drops the env
+            _, status = os.waitpid(pid, 0)
+            print(f"parent {threads}: child exit {os.waitstatus_to_exitcode(status)}", flush=True)
+            venv.step(np.zeros((2, 6), np.float32))  # the parent's env still works
+        print("parent done", flush=True)
+    """))
+    r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    out = r.stdout
+    assert "child 1: stepped" in out
+    assert "child 2: RuntimeError" in out and "after fork()" in out and "num_threads = 1" in out
+    assert "parent 1: child exit 0" in out and "parent 2: child exit 0" in out and "parent done" in out
+
+
+def test_a_control_period_longer_than_the_episode_is_refused():
+    with pytest.raises(ValueError, match=r"control period 100 s .* longer than the episode: .*episode_time = 10 s"):
+        gym.make("tiltsitter/Hover-v0", control_rate=0.01)
+    env = gym.make("tiltsitter/Hover-v0", control_rate=0.1)  # 10 s: one step per episode
+    env.reset(seed=0)
+    *_, trunc, _ = env.step(np.zeros(6, np.float32))
+
+
+def test_sim_config_pickles_to_the_same_bits():
+    import pickle
+    c = tiltsitter.SimConfig()
+    c.set_wind_preset("paper_outdoor")
+    c.load_string("[aero]\nflap_efficiency = 0.123456789012345\n[controller]\nvariant = \"e\"\n", "x")
+    back = pickle.loads(pickle.dumps(c))
+    assert back.to_toml() == c.to_toml() and back.fields() == c.fields()
+    a = gym.make("tiltsitter/Hover-v0", config=c, wind=None)
+    b = gym.make("tiltsitter/Hover-v0", config=back, wind=None)
+    oa, ob = a.reset(seed=3)[0], b.reset(seed=3)[0]
+    for _ in range(20):
+        assert np.array_equal(oa, ob)
+        oa, ob = a.step(np.full(6, 0.1, np.float32))[0], b.step(np.full(6, 0.1, np.float32))[0]

@@ -28,17 +28,25 @@ class TiltsitterVectorEnv(VectorEnv):
     observation, reward 0, terminated = truncated = False, and ignores its
     action. ``reset(options={"reset_mask": mask})`` resets only the masked envs.
 
-    Returned arrays are numpy views of C++ buffers (no copies). Two buffer
-    sets alternate, so what one call returned stays valid and unchanged
-    through the next call and is overwritten by the one after; pass
-    ``copy=True`` to get fresh arrays every call. Results are bitwise the
-    same for any num_threads and equal those of N single envs seeded
-    seed, seed + 1, ...
+    Every call returns fresh arrays (``copy=True``, the default, as
+    gymnasium's own vector envs): they are the caller's to keep, store and
+    edit. ``copy=False`` returns read-only numpy views of the C++ buffers
+    instead (no copies): two buffer sets alternate, so what one call returned
+    stays valid and unchanged through the next call and is overwritten by
+    the one after (a replay buffer must copy them, and so must a torch
+    tensor made from one); gymnasium's vector wrappers that edit the
+    arrays in place (FlattenObservation, ClipReward, ...) need copies.
+    Results are bitwise the same for any num_threads and equal those of N
+    single envs seeded seed, seed + 1, ...
+
+    The worker threads belong to the process that made the env: after
+    ``os.fork()`` (multiprocessing's fork start method) the child gets a
+    RuntimeError from a step with num_threads > 1; make the env in the child.
     """
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
 
-    def __init__(self, num_envs: int = 1, task: str = "Hover", *, num_threads: int | None = None, copy: bool = False,
+    def __init__(self, num_envs: int = 1, task: str = "Hover", *, num_threads: int | None = None, copy: bool = True,
                  render_mode: str | None = None, **env_kwargs):
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs = {num_envs!r}: must be an int >= 1")
@@ -67,8 +75,8 @@ class TiltsitterVectorEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self._views = [self._venv.buffers(0), self._venv.buffers(1)]
-        # Read-only views: the buffers also carry the rows a masked reset keeps, so an in-place
-        # edit of a returned array would come back in a later call (copy=True gives own arrays).
+        # Read-only views (copy=False): the buffers also carry the rows a masked reset keeps, so an
+        # in-place edit of a returned array would come back in a later call.
         for views in self._views:
             for a in views.values():
                 a.flags.writeable = False
@@ -130,10 +138,7 @@ class TiltsitterVectorEnv(VectorEnv):
         elif isinstance(seed, int) and not isinstance(seed, bool):
             seeds = np.uint64(seed) + np.arange(self.num_envs, dtype=np.uint64)
         else:
-            seeds = np.asarray(seed)
-            if seeds.shape != (self.num_envs,) or not np.issubdtype(seeds.dtype, np.integer) or (seeds < 0).any():
-                raise ValueError(f"seed must be None, an int or {self.num_envs} non-negative ints; got {seed!r}")
-            seeds = seeds.astype(np.uint64)
+            seeds = self._seed_array(seed)
         if seeds is not None:
             self._seeded = True
         self._venv.reset(seeds, mask)
@@ -143,6 +148,28 @@ class TiltsitterVectorEnv(VectorEnv):
         obs, _, _, _, info = self._out()
         self._masks = {"_" + k: self._all for k in INFO_KEYS}
         return obs, info
+
+    def _seed_array(self, seed):
+        """A sequence of num_envs seeds in [0, 2^64) as uint64 (element by element: numpy turns a
+        list mixing ints >= 2^63 with small ones into floats)."""
+        def bad():
+            return ValueError(f"seed must be None, an int or {self.num_envs} ints in [0, 2^64); got {seed!r}")
+        if isinstance(seed, np.ndarray):
+            if seed.shape != (self.num_envs,) or not np.issubdtype(seed.dtype, np.integer) or (seed < 0).any():
+                raise bad()
+            return seed.astype(np.uint64)
+        try:
+            items = list(seed)
+        except TypeError:
+            raise TypeError(f"seed = {seed!r}: must be None, an int or a sequence of ints") from None
+        if len(items) != self.num_envs:
+            raise bad()
+        out = np.empty(self.num_envs, dtype=np.uint64)
+        for i, s in enumerate(items):
+            if isinstance(s, bool) or not isinstance(s, (int, np.integer)) or not 0 <= int(s) < 2**64:
+                raise bad()
+            out[i] = int(s)
+        return out
 
     def step(self, actions):
         self._check_open()

@@ -1,14 +1,20 @@
 // A fixed pool of worker threads for the flights of one evaluation. Results
 // are written by index, so what a caller computes does not depend on the
-// number of threads or on the order in which tasks finish.
+// number of threads or on the order in which tasks finish. The workers belong
+// to the process that made the pool: in a child of fork() (which has none of
+// them) ParallelFor throws std::runtime_error instead of waiting for them, and
+// the destructor leaves them alone.
 #pragma once
 
 #include <condition_variable>
 #include <cstddef>
 #include <functional>
+#include <memory>
 #include <mutex>
 #include <thread>
 #include <vector>
+
+#include <sys/types.h>
 
 namespace tiltsitter::optim {
 
@@ -31,9 +37,18 @@ class ThreadPool {
  private:
   struct Batch;
   void Work();
+  // The mutex and the condition variable live on the heap: a child of fork() must not destroy
+  // them (a condition variable the parent's workers waited on at the fork never lets its
+  // destruction finish), so there the destructor leaves them, as it leaves the workers.
+  struct Sync {
+    std::mutex mu;
+    std::condition_variable cv;
+  };
+  std::unique_ptr<Sync> sync_;
+  std::mutex& mu_;
+  std::condition_variable& cv_;
   std::vector<std::thread> workers_;
-  std::mutex mu_;
-  std::condition_variable cv_;
+  pid_t owner_pid_;  // the process whose threads workers_ are
   std::vector<Batch*> queue_;  // batches with tasks not yet started
   bool stop_ = false;
 };
