@@ -92,14 +92,12 @@ class TiltsitterVectorEnv(VectorEnv):
 
     def _out(self):
         v = self._views[self._venv.current]
-        info = {k: v[k] for k in INFO_KEYS}
+        info = {k: v[k].copy() for k in INFO_KEYS} if self.copy else {k: v[k] for k in INFO_KEYS}
         # Fresh masks each call: they are the caller's to keep or edit (a shared array edited once
         # used to change every later mask).
         info.update({k: m.copy() for k, m in self._masks.items()})
         if self.copy:
-            info = {k: np.copy(a) for k, a in info.items()}
-            return (np.copy(v["obs"]), np.copy(v["reward"]), np.copy(v["terminated"]), np.copy(v["truncated"]),
-                    info)
+            return v["obs"].copy(), v["reward"].copy(), v["terminated"].copy(), v["truncated"].copy(), info
         return v["obs"], v["reward"], v["terminated"], v["truncated"], info
 
     def _check_open(self):
