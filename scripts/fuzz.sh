@@ -10,14 +10,19 @@
 #                 parameter variants and merges; the others hand-made);
 #   sweep         tests/fuzz/fuzz_sweep.cc: the sweep-file reader of
 #                 `tiltsitter tune`, seeds tests/fuzz/corpus/sweep (the
-#                 shipped sweeps without their base file).
+#                 shipped sweeps without their base file);
+#   calibration   tests/fuzz/fuzz_calibration.cc: the targets reader of
+#                 `tiltsitter calibrate` and the cost at the start, seeds
+#                 tests/fuzz/corpus/calibration (the MODELING.md targets and
+#                 a small file).
 # The contracts they check are at the top of each harness. New inputs go to
 # build/fuzz/corpus/<harness> (the repository corpus is only read); a finding
 # is written to build/fuzz/artifacts/<harness>-... and fails the script once
 # every harness has run. Reproduce one with
 #   build/fuzz/tests/fuzz/fuzz_<harness> build/fuzz/artifacts/<harness>-crash-...
 # and turn it into a regression test (TOML: tests/core/test_config_fuzz_regressions.cc,
-# XML: tests/optim/test_paparazzi_fuzz_regressions.cc, sweeps: tests/optim/test_tuner.cc).
+# XML: tests/optim/test_paparazzi_fuzz_regressions.cc, sweeps: tests/optim/test_tuner.cc,
+# targets files: tests/optim/test_calibration.cc).
 # Installs clang and its libFuzzer runtime if missing (not in scripts/setup.sh:
 # users do not need them).
 # Usage: scripts/fuzz.sh [SECONDS [HARNESS...]]   (SECONDS per harness; default: every harness)
@@ -27,7 +32,7 @@ cd "$(dirname "$0")/.."
 DURATION=${1:-600}
 case "$DURATION" in ''|*[!0-9]*|0) echo "fuzz.sh: SECONDS = '$DURATION': must be a whole number > 0" >&2; exit 2;; esac
 [ $# -gt 0 ] && shift
-ALL_HARNESSES=(toml airframe_xml sweep)
+ALL_HARNESSES=(toml airframe_xml sweep calibration)
 HARNESSES=("$@")
 [ ${#HARNESSES[@]} -eq 0 ] && HARNESSES=("${ALL_HARNESSES[@]}")
 for h in "${HARNESSES[@]}"; do
@@ -90,6 +95,15 @@ sweep_dict() {
   sed -n 's/^\[\([a-z_.]*\)\].*/"\1"/p; s/^\([a-z_0-9]*\) *=.*/"\1"/p; s/.*\("[a-zA-Z_.0-9]*"\).*/\1/p' \
     tests/fuzz/corpus/sweep/*.toml | sort -u
 }
+# Targets files: TOML tokens plus every section, key and quoted name of the seeds, the actuators and rows.
+calibration_dict() {
+  dict_entries '=' '[' ']' '[[' ']]' '{' '}' ',' '.' '#' '"' "'" 'true' 'false' 'nan' '+inf' '1e308' '-0.0' \
+               '5e-324' '1e-6' '1e6' '0x7f' '1_000' '1979-05-27' '"lin"' '"log"' '"LN_SBPLX"' '"GN_DIRECT_L"' \
+               '"G_MLSL_LDS"' '"tilt_L"' '"tilt_R"' '"thrust_L"' '"thrust_R"' '"elevon_L"' '"elevon_R"' \
+               '"p"' '"q"' '"r"' '"thrust"' '"aero.cd0"' '"wing.tail_from_cg"' '"mass.mass"'
+  sed -n 's/^\[\([a-z_.]*\)\].*/"\1"/p; s/^\([a-z_0-9]*\) *=.*/"\1"/p; s/.*\("[a-zA-Z_.0-9]*"\).*/\1/p' \
+    tests/fuzz/corpus/calibration/*.toml | sort -u
+}
 # Airframe XML: markup, numbers, units and actuator names the importer reads,
 # plus every section name, prefix and define name (short and prefixed) of the
 # exported seeds.
@@ -121,6 +135,7 @@ for h in "${HARNESSES[@]}"; do
     toml) what="the TOML loader"; seeds=(tests/fuzz/corpus/toml experiments/airframes); max_len=16384;;
     airframe_xml) what="the airframe XML importer and merge"; seeds=(tests/fuzz/corpus/airframe_xml); max_len=32768;;
     sweep) what="the sweep-file reader"; seeds=(tests/fuzz/corpus/sweep); max_len=16384;;
+    calibration) what="the calibration targets reader"; seeds=(tests/fuzz/corpus/calibration); max_len=16384;;
   esac
   dict="$BUILD/$h.dict"
   "${h}_dict" >"$dict"

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Sanitizer job, run by scripts/test.sh after the normal suite (so by CI):
 #  1. a short libFuzzer run of each parser (scripts/fuzz.sh, build/fuzz: the
-#     TOML config loader, the airframe XML importer and merge, the sweep reader), FUZZ_SECONDS
+#     TOML config loader, the airframe XML importer and merge, the sweep reader, the
+#     calibration targets reader), FUZZ_SECONDS
 #     per harness (default 60; 0 skips it);
 #  2. every C++ test suite built with ASan + UBSan (build/asan: RelWithDebInfo
 #     at -O1 with assertions on, python off) and run by ctest, any report fatal.

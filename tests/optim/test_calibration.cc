@@ -6,6 +6,7 @@
 #include <charconv>
 #include <cmath>
 
+#include "../fuzz/corpus_test_util.h"
 #include "tiltsitter/math/rotation.h"
 #include "tiltsitter/model/config_io.h"
 #include "tiltsitter/model/identification.h"
@@ -101,7 +102,7 @@ TEST(Calibration, LoadsTheTinyFile) {
   EXPECT_EQ(o.algorithm, "LN_SBPLX");
   EXPECT_EQ(o.maxeval, 7);
   // A base file (--params): its values are the start and are kept in fitted.toml.
-  const std::string base = testing::TempDir() + "/calibration_base.toml";
+  const std::string base = ::testing::TempDir() + "/calibration_base.toml";
   WriteFileAtomic(base, "[aero]\nflap_efficiency = 0.8\n\n[controller]\nvariant = \"e\"\n");
   const CalibrationSpec b = LoadCalibration(Tiny(), "tiny.toml", {"", std::nullopt, base});
   EXPECT_EQ(b.space.params()[0].initial, 0.8);
@@ -309,6 +310,21 @@ TEST(Calibration, PointsWithoutTrimAreRejected) {
   EXPECT_LE(r.x[0], limit + 0.005);
   EXPECT_TRUE(trimmed(r.x[0]).balanced) << r.x[0];
   EXPECT_LE(r.cost, r.initial_cost);
+}
+
+TEST(Calibration, FuzzSeedCorpusKeepsTheContract) {
+  const std::string dir = std::string(TILTSITTER_SOURCE_DIR) + "/tests/fuzz/corpus/calibration";
+  const auto load = [](const std::string& text, const std::string& origin) -> std::string {
+    try {
+      LoadCalibration(text, origin);
+      return "";
+    } catch (const ConfigError& e) {
+      return e.what();
+    }
+  };
+  tiltsitter::testing::ExpectSeedCorpusContract(dir, load, 2, 2);
+  tiltsitter::testing::ExpectSeedsFailFor(dir, load, {{"invalid_value_below_bound.toml", "|value| must be in"},
+                                                      {"invalid_no_trim.toml", "targets[0]: airspeed = 16 m/s"}});
 }
 
 TEST(Calibration, IsDeterministic) {
