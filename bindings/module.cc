@@ -114,8 +114,10 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("max_deflection", [](const SimConfig& c) { return c.airframe.actuators.max_elevon; })
       .def_property("physics_dt", [](const SimConfig& c) { return c.sim.physics_dt; },
                     [](SimConfig& c, double dt) {
-                      c.sim.physics_dt = dt;
-                      Validate(c, "physics_dt");
+                      SimConfig next = c;  // a refused value leaves the config as it was
+                      next.sim.physics_dt = dt;
+                      Validate(next, "physics_dt");
+                      c = std::move(next);
                     });
 
   m.def("write_file_atomic", &WriteFileAtomic, py::arg("path"), py::arg("content"));

@@ -56,8 +56,9 @@ Env::Env(const EnvConfig& config) : config_(config) {
   action_.assign(act_dim_, 0.0f);
   prev_action_.assign(act_dim_, 0.0f);
   if (!(control_dt() <= task_->common().episode_time)) {
-    // One step would fly past the truncation time (a 0.01 Hz control rate stepped 100 s of a 10 s
-    // episode, and nothing could interrupt it).
+    // The episode is round(episode_time / period) steps (at least one): a period above the episode
+    // time would fly past it in one step (a 0.01 Hz control rate stepped 100 s of a 10 s episode,
+    // and nothing could interrupt it).
     throw ConfigError("control period " + ShortestDecimal(control_dt()) + " s (" +
                       std::to_string(config_.physics_steps_per_action) + " physics steps) is longer than the episode: " +
                       "task_options episode_time = " + ShortestDecimal(task_->common().episode_time) +

@@ -63,12 +63,13 @@ void ReadTargets(Reader& r, const toml::table& doc, std::vector<CalibrationTarge
     r.Str(*t, P, "description", g.description);
     bool ok = r.Real(*t, P, "airspeed", g.airspeed, true);
     if (ok && !(g.airspeed >= 0 && g.airspeed <= kMaxAirspeed)) {
-      r.Error(t->get("airspeed"), P + "airspeed", " = " + Num(g.airspeed) + ": must be in [0, " + Num(kMaxAirspeed) + "] m/s");
+      r.Error(t->get("airspeed"), P + "airspeed",
+              Reader::Show(*t->get("airspeed")) + ": must be in [0, " + Num(kMaxAirspeed) + "] m/s");
       ok = false;
     }
     if (r.Real(*t, P, "pitch_deg", g.pitch_deg, true)) {
       if (!(g.pitch_deg >= -180 && g.pitch_deg <= 180)) {
-        r.Error(t->get("pitch_deg"), P + "pitch_deg", " = " + Num(g.pitch_deg) + ": must be in [-180, 180] deg");
+        r.Error(t->get("pitch_deg"), P + "pitch_deg", Reader::Show(*t->get("pitch_deg")) + ": must be in [-180, 180] deg");
         ok = false;
       }
     } else {
@@ -157,7 +158,7 @@ CalibrationSpec LoadCalibration(const std::string& text, const std::string& orig
       double dv;
       if (r.Real(*f, P, "xtol", dv)) {
         if (!(dv >= 0 && dv < 1))
-          r.Error(f->get("xtol"), P + "xtol", " = " + Num(dv) + ": must be in [0, 1) (unit-cube step; 0: maxeval only)");
+          r.Error(f->get("xtol"), P + "xtol", Reader::Show(*f->get("xtol")) + ": must be in [0, 1) (unit-cube step; 0: maxeval only)");
         else
           s.xtol = dv;
       }
@@ -257,10 +258,16 @@ std::vector<double> CalibrationModelValues(const SimConfig& config, const std::v
 }
 
 double CalibrationResidual(double model, double target) {
+  if (!std::isfinite(model) || !std::isfinite(target) || target == 0) return kCalibrationRejectedResidual;
+  // model / target overflows for a large model over a small target: then both logs apart.
   const double ratio = model / target;
-  if (!std::isfinite(ratio)) return kCalibrationRejectedResidual;
-  if (ratio > kCalibrationMinRatio) return std::log(ratio);
-  return std::log(kCalibrationMinRatio) - (kCalibrationMinRatio - ratio);
+  const double log_target = std::log(std::abs(target));
+  if (ratio > kCalibrationMinRatio)
+    return std::isfinite(ratio) ? std::log(ratio) : std::log(std::abs(model)) - log_target;
+  // log(min) - log(1 + (min - ratio) / min) = 2 log(min) - log(2 min - ratio).
+  const double log_far = std::isfinite(ratio) ? std::log(2.0 * kCalibrationMinRatio - ratio)
+                                              : std::log(std::abs(2.0 * kCalibrationMinRatio * target - model)) - log_target;
+  return 2.0 * std::log(kCalibrationMinRatio) - log_far;
 }
 
 double CalibrationCost(const std::vector<double>& model, const std::vector<CalibrationTarget>& targets) {

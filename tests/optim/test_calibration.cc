@@ -5,6 +5,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <limits>
 
 #include "../fuzz/corpus_test_util.h"
 #include "tiltsitter/math/rotation.h"
@@ -189,6 +190,16 @@ TEST(Calibration, ResidualIsTheLogRatioAndAFiniteGradedPenaltyForTheWrongSign) {
   }
   EXPECT_TRUE(std::isfinite(CalibrationResidual(std::nan(""), 1.0)));
   EXPECT_TRUE(std::isfinite(CalibrationResidual(INFINITY, 1.0)));
+  // Smooth at the switch: the slope of the log (1 / ratio) on both sides, by central differences.
+  const double h = 1e-9 * kCalibrationMinRatio;
+  for (double m : {kCalibrationMinRatio * (1 + 1e-3), kCalibrationMinRatio * (1 - 1e-3)})
+    EXPECT_NEAR((CalibrationResidual(m + h, 1.0) - CalibrationResidual(m - h, 1.0)) / (2 * h), 1 / m, 2e-3 / m) << m;
+  // Every finite model stays below the residual of a rejected point (which must cost more than any
+  // accepted one), down to the most negative double.
+  for (double m : {-1e3, -1e100, -std::numeric_limits<double>::max()}) {
+    EXPECT_LT(std::abs(CalibrationResidual(m, 1e-6)), kCalibrationRejectedResidual) << m;
+    EXPECT_LT(std::abs(CalibrationResidual(m, 1.0)), kCalibrationRejectedResidual) << m;
+  }
 }
 
 TEST(Calibration, ModelValuesAreTheEntriesOfTheEffectivenessMatrix) {

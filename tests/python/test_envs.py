@@ -729,11 +729,15 @@ def test_a_seed_list_may_mix_large_and_small_seeds():
     a, _ = venv.reset(seed=[0, 2**64 - 1])
     single = gym.make("tiltsitter/Hover-v0")
     assert np.array_equal(a[0], single.reset(seed=0)[0]) and np.array_equal(a[1], single.reset(seed=2**64 - 1)[0])
+    b, _ = venv.reset(seed=np.array([0, 2**64 - 1], dtype=object))  # numpy's array of such a list
+    assert np.array_equal(a, b)
+    assert np.array_equal(venv.reset(seed=(0, 2**64 - 1))[0], a)
     for bad in ([0, 2**64], [0, -1], [0, 1.0], [0, True], [0], np.array([0.0, 1.0])):
         with pytest.raises(ValueError, match=r"ints in \[0, 2\^64\)"):
             venv.reset(seed=bad)
-    with pytest.raises(TypeError):
-        venv.reset(seed=object())
+    for bad in (object(), b"ab", "ab", {0: 1, 1: 2}, {0, 1}, (s for s in (0, 1))):
+        with pytest.raises(TypeError):
+            venv.reset(seed=bad)
 
 
 def test_a_vector_env_in_a_child_of_fork_says_so_instead_of_hanging(tmp_path):
@@ -776,7 +780,8 @@ def test_a_control_period_longer_than_the_episode_is_refused():
         gym.make("tiltsitter/Hover-v0", control_rate=0.01)
     env = gym.make("tiltsitter/Hover-v0", control_rate=0.1)  # 10 s: one step per episode
     env.reset(seed=0)
-    *_, trunc, _ = env.step(np.zeros(6, np.float32))
+    _, _, term, trunc, info = env.step(np.zeros(6, np.float32))
+    assert (term or trunc) and info["t"] <= 10.0 + 1e-9
 
 
 def test_sim_config_pickles_to_the_same_bits():

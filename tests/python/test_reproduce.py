@@ -204,6 +204,7 @@ def test_report_and_figures_are_the_same_for_any_jobs(tmp_path):
         rp.run(["roll"], outs[jobs], quick=True, jobs=jobs, log=lambda s: None)
     files = sorted(p.name for p in outs[1].iterdir())
     assert "report.md" in files and any(f.endswith(".png") for f in files)
+    assert "wall time" not in (outs[1] / "report.md").read_text()  # a time differs from run to run
     metrics = {}
     for jobs, out in outs.items():
         assert sorted(p.name for p in out.iterdir()) == files

@@ -41,7 +41,8 @@ class TiltsitterVectorEnv(VectorEnv):
 
     The worker threads belong to the process that made the env: after
     ``os.fork()`` (multiprocessing's fork start method) the child gets a
-    RuntimeError from a step with num_threads > 1; make the env in the child.
+    RuntimeError from a step or reset when the pool has workers
+    (min(num_threads, num_envs) > 1); make the env in the child.
     """
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
@@ -152,14 +153,18 @@ class TiltsitterVectorEnv(VectorEnv):
         list mixing ints >= 2^63 with small ones into floats)."""
         def bad():
             return ValueError(f"seed must be None, an int or {self.num_envs} ints in [0, 2^64); got {seed!r}")
-        if isinstance(seed, np.ndarray):
-            if seed.shape != (self.num_envs,) or not np.issubdtype(seed.dtype, np.integer) or (seed < 0).any():
+        if isinstance(seed, np.ndarray) and np.issubdtype(seed.dtype, np.integer):
+            if seed.shape != (self.num_envs,) or (seed < 0).any():
                 raise bad()
             return seed.astype(np.uint64)
-        try:
+        if isinstance(seed, np.ndarray) and seed.dtype == object and seed.ndim == 1:
+            items = list(seed)  # numpy's array of a list mixing ints >= 2^63 with small ones
+        elif isinstance(seed, (list, tuple, range)):
             items = list(seed)
-        except TypeError:
-            raise TypeError(f"seed = {seed!r}: must be None, an int or a sequence of ints") from None
+        elif isinstance(seed, np.ndarray):
+            raise bad()
+        else:  # bytes, str, dict, set, generators: not a sequence of seeds
+            raise TypeError(f"seed = {seed!r}: must be None, an int or a list, tuple, range or integer array of ints")
         if len(items) != self.num_envs:
             raise bad()
         out = np.empty(self.num_envs, dtype=np.uint64)

@@ -64,8 +64,11 @@ std::vector<double> CalibrationModelValues(const SimConfig& config, const std::v
 
 // Residual of one target: log(model / target) while model / target >
 // kCalibrationMinRatio; below (the wrong sign or about zero) continued as
-// log(kCalibrationMinRatio) - (kCalibrationMinRatio - model / target):
-// finite, and larger the further the model is from the target's sign.
+// log(kCalibrationMinRatio) - log(1 + (kCalibrationMinRatio - model / target) / kCalibrationMinRatio):
+// smooth at the switch (value and slope), finite, larger the further the model
+// is from the target's sign, and below kCalibrationRejectedResidual in magnitude
+// for every finite model and target within the targets' bounds (under 760), so a
+// rejected point always costs more.
 inline constexpr double kCalibrationMinRatio = 1e-6;
 double CalibrationResidual(double model, double target);
 // Sum of weight * residual^2 over the targets.
