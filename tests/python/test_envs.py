@@ -784,6 +784,16 @@ def test_a_control_period_longer_than_the_episode_is_refused():
     assert (term or trunc) and info["t"] <= 10.0 + 1e-9
 
 
+def test_a_refused_physics_dt_leaves_the_config_as_it_was():
+    import pickle
+    c = tiltsitter.SimConfig()
+    before = c.physics_dt
+    with pytest.raises(ValueError):
+        c.physics_dt = -1.0
+    assert c.physics_dt == before
+    assert pickle.loads(pickle.dumps(c)).physics_dt == before
+
+
 def test_sim_config_pickles_to_the_same_bits():
     import pickle
     c = tiltsitter.SimConfig()
