@@ -40,15 +40,17 @@ def _shade(ax, log):
 
 def track(log, path):
     plt = _mpl()
-    fig = plt.figure(figsize=(12, 5))
-    ax = fig.add_subplot(1, 2, 1, projection="3d")
+    fig = plt.figure(figsize=(13, 5.4))
+    # The 3D axes' height label stands right of its box: a gap keeps it off the top view's north label.
+    gs = fig.add_gridspec(1, 2, width_ratios=[1.2, 1.0], wspace=0.22, left=0.0, right=0.93, bottom=0.1, top=0.9)
+    ax = fig.add_subplot(gs[0], projection="3d")
     n, e, h, v = log["p_N"], log["p_E"], -log["p_D"], log["airspeed"]
     sc = ax.scatter(e, n, h, c=v, s=2, cmap="viridis")
     ax.set_xlabel("east [m]")
     ax.set_ylabel("north [m]")
     ax.set_zlabel("height [m]")
     ax.set_title("track")
-    ax2 = fig.add_subplot(1, 2, 2)
+    ax2 = fig.add_subplot(gs[1])
     ax2.scatter(e, n, c=v, s=2, cmap="viridis")
     ax2.plot(log["ref_E"], log["ref_N"], "k--", lw=0.6, label="reference")
     ax2.set_aspect("equal", "datalim")
@@ -56,7 +58,7 @@ def track(log, path):
     ax2.set_ylabel("north [m]")
     ax2.set_title("top view")
     ax2.legend(loc="best", fontsize=8)
-    fig.colorbar(sc, ax=[ax, ax2], label="airspeed [m/s]", shrink=0.8)
+    fig.colorbar(sc, ax=ax2, label="airspeed [m/s]", fraction=0.05, pad=0.04)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
