@@ -9,9 +9,9 @@
 #include <cmath>
 #include <limits>
 #include <optional>
-#include <unordered_set>
 #include <vector>
 
+#include "in_use.h"
 #include "tiltsitter/envs/tasks.h"
 #include "tiltsitter/envs/vector_env.h"
 
@@ -63,27 +63,7 @@ FloatArray ActionsAsFloat(py::handle in, const char* what) {
 
 py::array_t<double> Vec3(const Vector3d& v) { return py::array_t<double>(3, v.data()); }
 
-// One env object serves one python thread at a time: its calls release the GIL while they run,
-// so a second thread entering the same object would race on its state (and the vector env's
-// thread pool cannot be entered twice). The set is only touched with the GIL held.
-class InUse {
- public:
-  explicit InUse(const void* object, const char* kind) : object_(object) {
-    static std::unordered_set<const void*> busy;
-    busy_ = &busy;
-    if (!busy.insert(object).second) {
-      throw std::runtime_error(std::string(kind) + " is in use by another thread: one env object serves one "
-                               "thread at a time (make one env per thread)");
-    }
-  }
-  ~InUse() { busy_->erase(object_); }
-  InUse(const InUse&) = delete;
-  InUse& operator=(const InUse&) = delete;
-
- private:
-  const void* object_;
-  std::unordered_set<const void*>* busy_;
-};
+using tiltsitter::bindings::InUse;
 
 py::dict InfoDict(const Env& env) {
   const EnvInfo& i = env.info();

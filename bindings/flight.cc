@@ -4,6 +4,9 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <cmath>
+
+#include "tiltsitter/model/config_io.h"
 #include "tiltsitter/sim/flight.h"
 
 namespace py = pybind11;
@@ -103,6 +106,13 @@ void BindFlight(py::module_& m) {
       [](const SimConfig& config, const std::string& scenario, std::uint64_t seed, double log_rate,
          double max_time, py::object progress, bool plant_effectiveness) {
         const Scenario sc = MakeScenario(scenario);
+        const double physics_rate = 1.0 / config.sim.physics_dt;
+        if (!(log_rate == 0 || (log_rate >= 1e-3 && log_rate <= physics_rate)))
+          throw py::value_error("log_rate = " + ShortestDecimal(log_rate) + ": must be 0 (no log) or in [0.001, " +
+                                ShortestDecimal(physics_rate) + "] Hz (at most one row per physics step)");
+        if (!(max_time >= 0 && std::isfinite(max_time)))
+          throw py::value_error("max_time = " + ShortestDecimal(max_time) +
+                                ": must be a finite number of seconds >= 0 (0: the scenario's own limit)");
         FlightOptions opt;
         opt.log_rate = log_rate;
         opt.max_time = max_time;

@@ -4,6 +4,12 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "in_use.h"
+#include "tiltsitter/math/rotation.h"
 #include "tiltsitter/model/actuators.h"
 #include "tiltsitter/model/aero.h"
 #include "tiltsitter/model/config_io.h"
@@ -12,6 +18,7 @@
 
 namespace py = pybind11;
 using namespace tiltsitter;
+using tiltsitter::bindings::InUse;
 
 namespace {
 
@@ -20,7 +27,23 @@ std::string ShapeText(const py::array& a) {
   return py::str(py::tuple(py::cast(std::vector<py::ssize_t>(a.shape(), a.shape() + a.ndim()))));
 }
 
-ActuatorVector ToActuators(py::array_t<double, py::array::c_style | py::array::forcecast> a) {
+using RealArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+// `obj` as a float64 array if it holds real numbers (float, int or unsigned dtype); strings,
+// complex numbers, booleans and objects are refused (numpy's cast would take "3" as 3.0).
+RealArray Reals(const py::handle& obj, const char* what) {
+  py::array a = py::array::ensure(obj);
+  if (!a) throw py::type_error(std::string(what) + " must be an array of real numbers");
+  const char kind = a.dtype().kind();
+  if (kind != 'f' && kind != 'i' && kind != 'u') {
+    throw py::type_error(std::string(what) + " must hold real numbers (float or int); got dtype " +
+                         std::string(py::str(a.dtype())));
+  }
+  return RealArray::ensure(a);
+}
+
+ActuatorVector ToActuators(const py::handle& obj) {
+  const RealArray a = Reals(obj, "actuator command");
   if (a.ndim() != 1 || a.shape(0) != kNumActuators) {
     throw py::value_error("actuator command must have shape (6,) in the order "
                           "tilt_L, tilt_R, thrust_L, thrust_R, elevon_L, elevon_R; got shape " + ShapeText(a));
@@ -37,7 +60,8 @@ ActuatorVector ToActuators(py::array_t<double, py::array::c_style | py::array::f
 }
 
 // A finite 3-vector from python, named `what` in the error.
-Eigen::Vector3d ToVector3(py::array_t<double, py::array::c_style | py::array::forcecast> a, const char* what) {
+Eigen::Vector3d ToVector3(const py::handle& obj, const char* what) {
+  const RealArray a = Reals(obj, what);
   if (a.ndim() != 1 || a.shape(0) != 3) {
     throw py::value_error(std::string(what) + " must have shape (3,); got shape " + ShapeText(a));
   }
@@ -48,6 +72,18 @@ Eigen::Vector3d ToVector3(py::array_t<double, py::array::c_style | py::array::fo
     }
   }
   return v;
+}
+
+// Operating points of the trim and effectiveness functions: the force model's envelope.
+constexpr double kMaxTrimAirspeed = 100.0;  // m/s
+void CheckAirspeed(double airspeed) {
+  if (!(airspeed >= 0 && airspeed <= kMaxTrimAirspeed))
+    throw py::value_error("airspeed = " + ShortestDecimal(airspeed) + ": must be in [0, " +
+                          ShortestDecimal(kMaxTrimAirspeed) + "] m/s");
+}
+void CheckPitch(double pitch) {
+  if (!(std::abs(pitch) <= 2 * kPi))
+    throw py::value_error("pitch = " + ShortestDecimal(pitch) + ": must be a finite angle in [-2 pi, 2 pi] rad");
 }
 
 py::array_t<double> Vec(const Eigen::Vector3d& v) { return py::array_t<double>(3, v.data()); }
@@ -120,51 +156,99 @@ PYBIND11_MODULE(_core, m) {
                       c = std::move(next);
                     });
 
-  m.def("write_file_atomic", &WriteFileAtomic, py::arg("path"), py::arg("content"));
+  m.def("write_file_atomic", [](const std::string& path, const std::string& content) {
+        // The C library would end the name at the first NUL and write another file.
+        if (path.find('\0') != std::string::npos) throw py::value_error("path holds a NUL character");
+        WriteFileAtomic(path, content);
+      },
+      py::arg("path"), py::arg("content"));
 
   py::class_<Simulator>(m, "Simulator", "One aircraft in one Bullet world (fixed physics step)")
       .def(py::init<const SimConfig&>(), py::arg("config"))
-      .def("reset_hover", [](Simulator& s, std::uint64_t seed, py::array_t<double> p_W, double yaw, double thrust) {
-             auto p = p_W.unchecked<1>();
-             InitialCondition ic = HoverAt(Vector3d(p(0), p(1), p(2)), yaw);
+      .def("reset_hover", [](Simulator& s, std::uint64_t seed, const py::object& p_W, double yaw, double thrust) {
+             InUse guard(&s, "Simulator");
+             const Vector3d p = ToVector3(p_W, "p_W");
+             if (!std::isfinite(yaw)) throw py::value_error("yaw = " + ShortestDecimal(yaw) + ": must be finite");
+             const double max = s.config().airframe.rotor.max_thrust();
+             if (!(thrust >= 0 && thrust <= max)) {
+               throw py::value_error("thrust = " + ShortestDecimal(thrust) + ": must be in [0, " + ShortestDecimal(max) +
+                                     "] N (the rotors' static thrust range)");
+             }
+             InitialCondition ic = HoverAt(p, yaw);
              ic.actuators = {0, 0, thrust, thrust, 0, 0};
              s.Reset(seed, ic);
            },
            py::arg("seed"), py::arg("p_W"), py::arg("yaw") = 0.0, py::arg("thrust") = 0.0,
            "Reset hovering at p_W (m, NED) with both motors at `thrust` (N).")
       .def("reset_on_ground", [](Simulator& s, std::uint64_t seed, double tilt, double yaw) {
+             InUse guard(&s, "Simulator");
+             if (!std::isfinite(yaw)) throw py::value_error("yaw = " + ShortestDecimal(yaw) + ": must be finite");
+             const double max = s.config().airframe.actuators.max_tilt;
+             if (!(tilt >= -max && tilt <= max)) {
+               throw py::value_error("tilt = " + ShortestDecimal(tilt) + ": must be in [-" + ShortestDecimal(max) + ", " +
+                                     ShortestDecimal(max) + "] rad (the tilt servos' travel)");
+             }
              s.Reset(seed, LyingOnGround(s.config().airframe, tilt, yaw));
            },
            py::arg("seed"), py::arg("tilt") = 0.0, py::arg("yaw") = 0.0,
            "Reset lying belly-down on the ground, rotors at `tilt` (rad).")
-      .def("step", [](Simulator& s, py::array_t<double> command, int n) {
+      .def("step", [](Simulator& s, const py::object& command, int n) {
+             InUse guard(&s, "Simulator");
              const ActuatorVector u = ToActuators(command);
              if (n < 1) throw py::value_error("n = " + std::to_string(n) + ": must be >= 1");
-             py::gil_scoped_release release;
-             for (int k = 0; k < n; ++k) s.Step(u);
+             // In chunks, with python's signal handlers run between them: Ctrl-C stops a long call.
+             constexpr int kChunk = 2000;
+             for (int done = 0; done < n;) {
+               const int k = std::min(kChunk, n - done);
+               {
+                 py::gil_scoped_release release;
+                 for (int i = 0; i < k; ++i) s.Step(u);
+               }
+               done += k;
+               if (done < n && PyErr_CheckSignals() != 0) throw py::error_already_set();
+             }
            },
            py::arg("command"), py::arg("n") = 1, "Advance n physics steps holding the command (6,).")
-      .def_property_readonly("time", &Simulator::time)
-      .def_property_readonly("p_W", [](const Simulator& s) { return Vec(s.state().p_W); })
-      .def_property_readonly("v_W", [](const Simulator& s) { return Vec(s.state().v_W); })
-      .def_property_readonly("q_WB", [](const Simulator& s) { return Quat(s.state().q_WB); }, "(w, x, y, z)")
-      .def_property_readonly("w_B", [](const Simulator& s) { return Vec(s.state().w_B); })
+      .def_property_readonly("time", [](const Simulator& s) {
+        InUse guard(&s, "Simulator");
+        return s.time();
+      })
+      .def_property_readonly("p_W", [](const Simulator& s) {
+        InUse guard(&s, "Simulator"); return Vec(s.state().p_W); })
+      .def_property_readonly("v_W", [](const Simulator& s) {
+        InUse guard(&s, "Simulator"); return Vec(s.state().v_W); })
+      .def_property_readonly("q_WB", [](const Simulator& s) {
+        InUse guard(&s, "Simulator"); return Quat(s.state().q_WB); }, "(w, x, y, z)")
+      .def_property_readonly("w_B", [](const Simulator& s) {
+        InUse guard(&s, "Simulator"); return Vec(s.state().w_B); })
       .def_property_readonly("euler_zxy", [](const Simulator& s) {
+        InUse guard(&s, "Simulator");
         const EulerZXY e = EulerZXYFromQuat(s.state().q_WB);
         return Vec(Eigen::Vector3d(e.roll, e.pitch, e.yaw));
       }, "(roll, pitch, yaw) rad, ZXY")
-      .def_property_readonly("actuator_state", [](const Simulator& s) { return Arr6(s.actuator_state()); })
-      .def_property_readonly("wind_W", [](const Simulator& s) { return Vec(s.wind_W()); })
-      .def_property_readonly("force_B", [](const Simulator& s) { return Vec(s.wrench_B().force_B); })
-      .def_property_readonly("torque_B", [](const Simulator& s) { return Vec(s.wrench_B().torque_B); })
-      .def_property_readonly("contact", [](const Simulator& s) { return s.contacts().any; })
-      .def_property_readonly("tail_contact", [](const Simulator& s) { return s.contacts().tail; })
-      .def_property_readonly("diverged", &Simulator::diverged,
+      .def_property_readonly("actuator_state", [](const Simulator& s) {
+        InUse guard(&s, "Simulator"); return Arr6(s.actuator_state()); })
+      .def_property_readonly("wind_W", [](const Simulator& s) {
+        InUse guard(&s, "Simulator"); return Vec(s.wind_W()); })
+      .def_property_readonly("force_B", [](const Simulator& s) {
+        InUse guard(&s, "Simulator"); return Vec(s.wrench_B().force_B); })
+      .def_property_readonly("torque_B", [](const Simulator& s) {
+        InUse guard(&s, "Simulator"); return Vec(s.wrench_B().torque_B); })
+      .def_property_readonly("contact", [](const Simulator& s) {
+        InUse guard(&s, "Simulator"); return s.contacts().any; })
+      .def_property_readonly("tail_contact", [](const Simulator& s) {
+        InUse guard(&s, "Simulator"); return s.contacts().tail; })
+      .def_property_readonly("diverged", [](const Simulator& s) {
+        InUse guard(&s, "Simulator");
+        return s.diverged();
+      },
                              "True once a step violated a divergence bound; step() is then a no-op until reset")
-      .def_property_readonly("divergence_reason", [](const Simulator& s) { return std::string(s.divergence_reason()); },
+      .def_property_readonly("divergence_reason", [](const Simulator& s) {
+        InUse guard(&s, "Simulator"); return std::string(s.divergence_reason()); },
                              "'none', 'nan_wind', 'nan_wrench', 'nan_state', 'physics_blowup', 'out_of_bounds', "
                              "'overspeed' or 'overrate'")
       .def("measurements", [](const Simulator& s) {
+        InUse guard(&s, "Simulator");
         const Measurements& m = s.measurements();
         py::dict d;
         d["gyro_B"] = Vec(m.gyro_B);
@@ -181,6 +265,8 @@ PYBIND11_MODULE(_core, m) {
       });
 
   m.def("effectiveness", [](const SimConfig& c, double airspeed, double pitch) {
+        CheckAirspeed(airspeed);
+        CheckPitch(pitch);
         AeroModel model(c.airframe);
         const TrimPoint t = SolveTrim(model, airspeed, pitch);
         Eigen::Matrix<double, 4, 6> G = Effectiveness(model, t);
@@ -189,6 +275,8 @@ PYBIND11_MODULE(_core, m) {
       py::arg("config"), py::arg("airspeed") = 0.0, py::arg("pitch") = 0.0,
       "Finite-difference effectiveness G (4x6) at a trim point and the trim thrust per rotor (N).");
   m.def("trim", [](const SimConfig& c, double airspeed, double pitch) {
+        CheckAirspeed(airspeed);
+        CheckPitch(pitch);
         AeroModel model(c.airframe);
         const TrimPoint t = SolveTrim(model, airspeed, pitch);
         py::dict d;
@@ -227,16 +315,20 @@ PYBIND11_MODULE(_core, m) {
         if (actuator == "tilt") idx = kTiltL;
         else if (actuator == "elevon") idx = kElevonL;
         else throw py::value_error("actuator = '" + actuator + "': must be 'tilt' or 'elevon'");
+        CheckAirspeed(airspeed);
+        if (!(throttle >= 0 && throttle <= 1))
+          throw py::value_error("throttle = " + ShortestDecimal(throttle) + ": must be in [0, 1]");
+        const double max = idx == kTiltL ? c.airframe.actuators.max_tilt : c.airframe.actuators.max_elevon;
+        if (!(std::abs(deflection) <= max))
+          throw py::value_error("deflection = " + ShortestDecimal(deflection) + ": must be in [-" + ShortestDecimal(max) +
+                                ", " + ShortestDecimal(max) + "] rad (the " + actuator + "'s travel)");
         AeroModel model(c.airframe);
         return WindTunnelMoments(model, airspeed, throttle, idx, deflection);
       },
       py::arg("config"), py::arg("airspeed"), py::arg("throttle"), py::arg("actuator"), py::arg("deflection"),
       "(pitch, roll) moments in N m with one left actuator deflected (rad), zero angle of attack.");
-  m.def("aero_wrench", [](const SimConfig& c, py::array_t<double, py::array::c_style | py::array::forcecast> euler,
-                          py::array_t<double, py::array::c_style | py::array::forcecast> v_W,
-                          py::array_t<double, py::array::c_style | py::array::forcecast> w_B,
-                          py::array_t<double, py::array::c_style | py::array::forcecast> actuators,
-                          py::array_t<double, py::array::c_style | py::array::forcecast> wind_W) {
+  m.def("aero_wrench", [](const SimConfig& c, const py::object& euler, const py::object& v_W, const py::object& w_B,
+                          const py::object& actuators, const py::object& wind_W) {
         const Eigen::Vector3d e = ToVector3(euler, "euler_zxy");
         BodyState body;
         body.q_WB = QuatFromEulerZXY({e[0], e[1], e[2]});

@@ -4,6 +4,10 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <cmath>
+#include <string>
+
+#include "tiltsitter/model/config_io.h"
 #include "tiltsitter/optim/tuner.h"
 
 namespace py = pybind11;
@@ -51,6 +55,10 @@ Metrics MetricsFrom(const py::handle& h) {
     throw py::value_error("metrics must have " + std::to_string(kNumMetrics) + " values, got " + std::to_string(v.size()));
   Metrics m;
   std::copy(v.begin(), v.end(), m.begin());
+  for (int i = 0; i < kNumMetrics; ++i)
+    if (!std::isfinite(m[i]))
+      throw py::value_error(std::string("metric ") + kMetricNames[i] + " = " + ShortestDecimal(m[i]) +
+                            ": must be finite (a failed flight has finite metrics: FailedMetrics)");
   return m;
 }
 

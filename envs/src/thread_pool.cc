@@ -15,8 +15,20 @@ ThreadPool::ThreadPool(int num_threads)
       done_cv_(sync_->done_cv),
       owner_pid_(getpid()) {
   if (num_threads < 1) throw std::invalid_argument("num_threads = " + std::to_string(num_threads) + ": must be >= 1");
-  workers_.reserve(num_threads - 1);
-  for (int i = 1; i < num_threads; ++i) workers_.emplace_back([this] { WorkerLoop(); });
+  try {
+    workers_.reserve(num_threads - 1);
+    for (int i = 1; i < num_threads; ++i) workers_.emplace_back([this] { WorkerLoop(); });
+  } catch (...) {
+    // The system refused a thread: stop and join the ones started, then report it (a vector of
+    // joinable threads destroyed by the unwinding would terminate the program).
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    start_cv_.notify_all();
+    for (auto& t : workers_) t.join();
+    throw;
+  }
 }
 
 ThreadPool::~ThreadPool() {

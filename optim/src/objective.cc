@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <set>
+#include <string>
 
 #include "tiltsitter/model/config_io.h"
 #include "tiltsitter/model/wind.h"
@@ -79,6 +81,18 @@ Metrics FlyMetricsFromText(const std::string& base_toml, const ScenarioSpec& sce
                            const std::vector<Override>& overrides, std::uint64_t seed) {
   SimConfig base;
   if (!base_toml.empty()) LoadToml(base_toml, "sweep base", base);
+  // A scenario, wind preset or override path that does not exist is the caller's mistake, not a
+  // parameter point the config rejects: it raises instead of passing for a failed flight.
+  MakeScenario(scenario.name);
+  if (!scenario.wind.empty() && scenario.wind != "base") WindPreset(scenario.wind);
+  {
+    SimConfig probe = base;
+    std::set<std::string> paths;
+    for (const auto& f : RealConfigFields(probe)) paths.insert(f.first);
+    for (const auto& o : overrides)
+      if (!paths.count(o.first))
+        throw ConfigError("override path '" + o.first + "': not a real-valued config path");
+  }
   try {
     return FlyMetrics(base, scenario, overrides, seed);
   } catch (const ConfigError&) {

@@ -6,6 +6,7 @@
 #include <map>
 #include <sstream>
 #include <stdexcept>
+#include <string>
 
 #include <toml++/toml.h>
 
@@ -143,6 +144,17 @@ std::vector<double> ParameterSpace::Base() const {
 }
 
 std::vector<Override> ParameterSpace::Overrides(const std::vector<double>& x) const {
+  // A point from outside (python, a test) of another length read past the vector or was cut short.
+  if (x.size() != params_.size()) {
+    std::string names;
+    for (const auto& p : params_) names += (names.empty() ? "" : ", ") + p.name;
+    throw std::invalid_argument("x has " + std::to_string(x.size()) + " value(s), the parameter space " +
+                                std::to_string(params_.size()) + " (in its order: " + names + ")");
+  }
+  for (size_t i = 0; i < x.size(); ++i)
+    if (!std::isfinite(x[i]))
+      throw std::invalid_argument("x[" + std::to_string(i) + "] (" + params_[i].name + ") = " + ShortestDecimal(x[i]) +
+                                  ": must be finite");
   std::vector<Override> o;
   for (size_t i = 0; i < params_.size(); ++i) o.emplace_back(params_[i].path, x[i]);
   return o;

@@ -21,8 +21,20 @@ struct ThreadPool::Batch {
 ThreadPool::ThreadPool(int threads)
     : sync_(std::make_unique<Sync>()), mu_(sync_->mu), cv_(sync_->cv), owner_pid_(getpid()) {
   if (threads <= 0) threads = std::max(1u, std::thread::hardware_concurrency());
-  workers_.reserve(threads);
-  for (int i = 0; i < threads; ++i) workers_.emplace_back([this] { Work(); });
+  try {
+    workers_.reserve(threads);
+    for (int i = 0; i < threads; ++i) workers_.emplace_back([this] { Work(); });
+  } catch (...) {
+    // The system refused a thread: stop and join the ones started, then report it (a vector of
+    // joinable threads destroyed by the unwinding would terminate the program).
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      stop_ = true;
+    }
+    cv_.notify_all();
+    for (auto& t : workers_) t.join();
+    throw;
+  }
 }
 
 ThreadPool::~ThreadPool() {

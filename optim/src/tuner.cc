@@ -281,7 +281,11 @@ SweepSpec LoadSweepFile(const std::string& path) { return LoadSweep(ReadTextFile
 Tuner::Tuner(SweepSpec spec, int threads)
     : spec_(std::move(spec)),
       objective_(spec_.base, spec_.scenarios, spec_.constraints, spec_.failure_penalty),
-      pool_(std::make_unique<ThreadPool>(std::max(1, threads))) {
+      pool_(nullptr) {
+  if (threads < 1 || threads > kMaxTunerThreads)
+    throw std::invalid_argument("threads = " + std::to_string(threads) + ": must be in [1, " +
+                                std::to_string(kMaxTunerThreads) + "]");
+  pool_ = std::make_unique<ThreadPool>(threads);
   runner_ = [this](const std::vector<FlightJob>& jobs) { return RunLocal(jobs); };
 }
 
@@ -311,6 +315,7 @@ std::vector<Metrics> Tuner::Baseline() {
 }
 
 Evaluation Tuner::Evaluate(const std::vector<double>& x) {
+  if (!objective_.has_baseline()) throw std::logic_error("Tuner::Evaluate: Baseline() first (the costs are relative to it)");
   const auto jobs = objective_.Jobs(spec_.space.Overrides(x), spec_.tuning_seeds);
   const auto flights = runner_(jobs);
   if (flights.size() != jobs.size()) throw std::runtime_error("flight runner returned a wrong number of results");
@@ -318,6 +323,9 @@ Evaluation Tuner::Evaluate(const std::vector<double>& x) {
 }
 
 std::vector<double> Tuner::StartPoint(int s) const {
+  if (s < 0 || s >= spec_.starts)
+    throw std::invalid_argument("start " + std::to_string(s) + ": the sweep has starts 0 to " +
+                                std::to_string(spec_.starts - 1));
   if (s == 0) return spec_.space.Initial();
   std::uint64_t state = spec_.start_seed * 0x100000001B3ull + static_cast<std::uint64_t>(s);
   std::vector<double> u(spec_.space.size());

@@ -78,9 +78,12 @@ struct TuneResult {
   std::vector<std::string> stop_reasons;  // per start (NLopt result)
 };
 
+inline constexpr int kMaxTunerThreads = 1024;
+
 class Tuner {
  public:
-  // `threads`: flights of one evaluation in parallel (>= 1).
+  // `threads`: flights of one evaluation in parallel, in [1, kMaxTunerThreads] (else
+  // std::invalid_argument).
   Tuner(SweepSpec spec, int threads);
 
   const SweepSpec& spec() const { return spec_; }
