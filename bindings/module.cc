@@ -335,6 +335,16 @@ PYBIND11_MODULE(_core, m) {
         body.v_W = ToVector3(v_W, "v_W");
         body.w_B = ToVector3(w_B, "w_B");
         const Eigen::Vector3d wind = ToVector3(wind_W, "wind_W");
+        // Within the simulator's divergence bounds (sim.max_speed, sim.max_body_rate): beyond them
+        // no flight gets there, and the force model overflows to NaN for huge values.
+        const auto bounded = [](const Eigen::Vector3d& x, double max, const char* what, const char* unit) {
+          if (!(x.stableNorm() <= max))
+            throw py::value_error(std::string("|") + what + "| = " + ShortestDecimal(x.stableNorm()) + " " + unit +
+                                  ": must be at most " + ShortestDecimal(max) + " (the config's divergence bound)");
+        };
+        bounded(body.v_W, c.sim.max_speed, "v_W", "m/s");
+        bounded(wind, c.sim.max_speed, "wind_W", "m/s");
+        bounded(body.w_B, c.sim.max_body_rate, "w_B", "rad/s");
         const ActuatorVector act = ToActuators(actuators);
         const ActuatorVector lo = ActuatorLower(c.airframe), hi = ActuatorUpper(c.airframe);
         for (int i = 0; i < kNumActuators; ++i) {

@@ -47,6 +47,14 @@ def test_reset_and_step_refuse_wrong_shapes_dtypes_and_ranges():
     s.step([0, 0, 2.4, 2.4, 0, 0], 3)
     with pytest.raises(TypeError, match="v_W must hold real numbers"):
         _core.aero_wrench(tiltsitter.SimConfig(), [0, 0, 0], ["1", "2", "3"], [0, 0, 0], [0] * 6, [0, 0, 0])
+    c = tiltsitter.SimConfig()
+    for v, w, wind, what in (([1e200, 0, 0], [0, 0, 0], [0, 0, 0], r"\|v_W\| = 1e\+200 m/s"),
+                             ([0, 0, 0], [0, 0, 300.0], [0, 0, 0], r"\|w_B\| = 300 rad/s"),
+                             ([0, 0, 0], [0, 0, 0], [0, 150.0, 0], r"\|wind_W\| = 150 m/s")):
+        with pytest.raises(ValueError, match=what):
+            _core.aero_wrench(c, [0, 0, 0], v, w, [0] * 6, wind)
+    f, t = _core.aero_wrench(c, [0, 0, 0], [0, 99.0, 0], [0, 0, 199.0], [0] * 6, [0, 0, 0])
+    assert np.isfinite(f).all() and np.isfinite(t).all()
 
 
 def test_one_simulator_serves_one_thread_at_a_time():
@@ -172,3 +180,14 @@ def test_write_file_atomic_refuses_a_nul_in_the_path(tmp_path):
     with pytest.raises(ValueError, match="NUL"):
         _core.write_file_atomic(str(tmp_path / "results\x00.csv"), "data")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_to_toml_comments_its_header():
+    """A header that is not comment text used to make a document that does not load back."""
+    c = tiltsitter.SimConfig()
+    c.load_string("[aero]\nflap_efficiency = 0.7\n", "x")
+    text = c.to_toml("tuned by hand\n\n# already a comment")
+    assert text.startswith("# tuned by hand\n#\n# already a comment\n")
+    back = tiltsitter.SimConfig()
+    back.load_string(text, "back")
+    assert back.to_toml() == c.to_toml()

@@ -576,8 +576,12 @@ void ValidateParams(VisitFn root, const std::string& origin) {
 std::string ToTomlString(VisitFn root, const std::string& header) {
   Writer w;
   root(w);
+  // The header is comment text: a line that is not a comment yet becomes one, so that the
+  // document loads back whatever the caller wrote there.
   std::string out;
-  if (!header.empty()) out = header + (header.back() == '\n' ? "" : "\n");
+  std::istringstream lines(header);
+  for (std::string line; std::getline(lines, line);)
+    out += (line.rfind('#', 0) == 0 ? line : (line.empty() ? "#" : "# " + line)) + "\n";
   return out + w.out_.str();
 }
 

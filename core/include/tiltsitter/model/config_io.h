@@ -77,7 +77,8 @@ void Validate(T& root, const std::string& origin = "<defaults>") {
 // Text from an input made safe for a one-line message: control characters escaped (\n, \x01).
 std::string Printable(std::string_view text);
 
-// Writes `root` as a commented TOML document (unit and source on every key).
+// Writes `root` as a commented TOML document (unit and source on every key), after `header`
+// (comment lines: a line without a leading '#' gets "# ").
 std::string ToTomlString(VisitFn root, const std::string& header);
 template <Visitable T>
 std::string ToToml(T& root, const std::string& header = "") {
