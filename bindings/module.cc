@@ -318,10 +318,9 @@ PYBIND11_MODULE(_core, m) {
         CheckAirspeed(airspeed);
         if (!(throttle >= 0 && throttle <= 1))
           throw py::value_error("throttle = " + ShortestDecimal(throttle) + ": must be in [0, 1]");
-        const double max = idx == kTiltL ? c.airframe.actuators.max_tilt : c.airframe.actuators.max_elevon;
-        if (!(std::abs(deflection) <= max))
-          throw py::value_error("deflection = " + ShortestDecimal(deflection) + ": must be in [-" + ShortestDecimal(max) +
-                                ", " + ShortestDecimal(max) + "] rad (the " + actuator + "'s travel)");
+        // Not the airframe's travel: the tunnel sweeps the paper's angles (up to 63 deg) on any airframe.
+        if (!(std::abs(deflection) <= kPi / 2))
+          throw py::value_error("deflection = " + ShortestDecimal(deflection) + " rad: must be within +-pi/2 (90 deg)");
         AeroModel model(c.airframe);
         return WindTunnelMoments(model, airspeed, throttle, idx, deflection);
       },
@@ -340,11 +339,12 @@ PYBIND11_MODULE(_core, m) {
         const auto bounded = [](const Eigen::Vector3d& x, double max, const char* what, const char* unit) {
           if (!(x.stableNorm() <= max))
             throw py::value_error(std::string("|") + what + "| = " + ShortestDecimal(x.stableNorm()) + " " + unit +
-                                  ": must be at most " + ShortestDecimal(max) + " (the config's divergence bound)");
+                                  ": must be at most " + ShortestDecimal(max) + " (the config's divergence bound, at most 1000)");
         };
-        bounded(body.v_W, c.sim.max_speed, "v_W", "m/s");
-        bounded(wind, c.sim.max_speed, "wind_W", "m/s");
-        bounded(body.w_B, c.sim.max_body_rate, "w_B", "rad/s");
+        // Capped too: a config may raise its bounds past where the force model stays finite.
+        bounded(body.v_W, std::min(c.sim.max_speed, 1000.0), "v_W", "m/s");
+        bounded(wind, std::min(c.sim.max_speed, 1000.0), "wind_W", "m/s");
+        bounded(body.w_B, std::min(c.sim.max_body_rate, 1000.0), "w_B", "rad/s");
         const ActuatorVector act = ToActuators(actuators);
         const ActuatorVector lo = ActuatorLower(c.airframe), hi = ActuatorUpper(c.airframe);
         for (int i = 0; i < kNumActuators; ++i) {

@@ -55,10 +55,20 @@ Metrics MetricsFrom(const py::handle& h) {
     throw py::value_error("metrics must have " + std::to_string(kNumMetrics) + " values, got " + std::to_string(v.size()));
   Metrics m;
   std::copy(v.begin(), v.end(), m.begin());
-  for (int i = 0; i < kNumMetrics; ++i)
-    if (!std::isfinite(m[i]))
-      throw py::value_error(std::string("metric ") + kMetricNames[i] + " = " + ShortestDecimal(m[i]) +
-                            ": must be finite (a failed flight has finite metrics: FailedMetrics)");
+  return m;
+}
+
+// Metrics a runner returned for one flight: success and progress always finite, and every metric
+// of a successful flight (a failed flight's others are not read: its cost is the graded penalty).
+Metrics RunnerMetricsFrom(const py::handle& h) {
+  const Metrics m = MetricsFrom(h);
+  const bool ok = m[MetricIndex("success")] > 0;
+  for (int i = 0; i < kNumMetrics; ++i) {
+    const bool read = ok || i == MetricIndex("success") || i == MetricIndex("progress");
+    if (read && !std::isfinite(m[i]))
+      throw py::value_error(std::string("runner result: metric ") + kMetricNames[i] + " = " + ShortestDecimal(m[i]) +
+                            ": must be finite" + (ok ? " (a successful flight)" : ""));
+  }
   return m;
 }
 
@@ -188,7 +198,7 @@ void BindTune(py::module_& m) {
                                    py::arg("seed") = j.seed));
               py::list res = fn(pj);
               std::vector<Metrics> out;
-              for (auto r : res) out.push_back(MetricsFrom(r));
+              for (auto r : res) out.push_back(RunnerMetricsFrom(r));
               return out;
             });
           },

@@ -18,7 +18,7 @@ ThreadPool::ThreadPool(int num_threads)
   try {
     workers_.reserve(num_threads - 1);
     for (int i = 1; i < num_threads; ++i) workers_.emplace_back([this] { WorkerLoop(); });
-  } catch (...) {
+  } catch (const std::exception& e) {
     // The system refused a thread: stop and join the ones started, then report it (a vector of
     // joinable threads destroyed by the unwinding would terminate the program).
     {
@@ -26,8 +26,10 @@ ThreadPool::ThreadPool(int num_threads)
       stop_ = true;
     }
     start_cv_.notify_all();
+    const std::size_t started = workers_.size();
     for (auto& t : workers_) t.join();
-    throw;
+    throw std::runtime_error("thread pool: could not start worker thread " + std::to_string(started + 1) + " of " +
+                             std::to_string(num_threads - 1) + " (" + e.what() + "); ask for fewer threads");
   }
 }
 

@@ -24,7 +24,7 @@ ThreadPool::ThreadPool(int threads)
   try {
     workers_.reserve(threads);
     for (int i = 0; i < threads; ++i) workers_.emplace_back([this] { Work(); });
-  } catch (...) {
+  } catch (const std::exception& e) {
     // The system refused a thread: stop and join the ones started, then report it (a vector of
     // joinable threads destroyed by the unwinding would terminate the program).
     {
@@ -32,8 +32,10 @@ ThreadPool::ThreadPool(int threads)
       stop_ = true;
     }
     cv_.notify_all();
+    const std::size_t started = workers_.size();
     for (auto& t : workers_) t.join();
-    throw;
+    throw std::runtime_error("thread pool: could not start worker thread " + std::to_string(started + 1) + " of " +
+                             std::to_string(threads) + " (" + e.what() + "); ask for fewer threads");
   }
 }
 

@@ -1,6 +1,7 @@
 """The low-level bindings' boundary: shapes, dtypes, ranges and lengths refused with a python
 exception naming the argument (they read past arrays, crashed or passed garbage on), one thread
 per Simulator, Ctrl-C during a long step."""
+import math
 import signal
 import subprocess
 import sys
@@ -77,10 +78,31 @@ def test_one_simulator_serves_one_thread_at_a_time():
     s.step(u)  # free again
 
 
+def test_a_signal_handler_may_read_the_simulator_it_interrupts():
+    """Python's handlers run between the chunks of a long step, on the stepping thread itself."""
+    s = sim()
+    seen = []
+
+    def handler(signum, frame):
+        seen.append(s.time)
+    old = signal.signal(signal.SIGALRM, handler)
+    try:
+        signal.setitimer(signal.ITIMER_REAL, 0.02, 0.02)
+        s.step(np.array([0, 0, 2.4, 2.4, 0, 0], float), 200_000)
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0, 0)
+        signal.signal(signal.SIGALRM, old)
+    assert seen and all(0 < t <= 200.0 for t in seen)
+    assert s.time == pytest.approx(200_000 * tiltsitter.SimConfig().physics_dt)
+
+
 def test_ctrl_c_stops_a_long_step():
     script = textwrap.dedent("""
-        import sys, numpy as np, tiltsitter
+        import signal, sys, numpy as np, tiltsitter
         from tiltsitter import _core
+        # A job started in the background inherits SIGINT ignored, and python then installs no
+        # handler: the one a terminal's python has.
+        signal.signal(signal.SIGINT, signal.default_int_handler)
         s = _core.Simulator(tiltsitter.SimConfig())
         s.reset_hover(0, [0.0, 0.0, -10.0], 0.0, 2.4)
         print("stepping", flush=True)
@@ -112,10 +134,15 @@ def test_trim_effectiveness_and_tunnel_refuse_points_outside_the_envelope():
     assert _core.trim(c, 16.0, -1.45)["balanced"]
     for args, what in (((float("nan"), 0.5, "elevon", 0.1), "airspeed"), ((15.0, 5.0, "elevon", 0.1), "throttle"),
                        ((15.0, -1.0, "tilt", 0.1), "throttle"), ((15.0, 0.5, "elevon", 100.0), "deflection"),
+                       ((15.0, 0.5, "tilt", float("nan")), "deflection"),
                        ((-3.0, 0.5, "tilt", 0.1), "airspeed")):
         with pytest.raises(ValueError, match=what):
             _core.wind_tunnel_moments(c, *args)
     assert np.isfinite(_core.wind_tunnel_moments(c, 15.0, 0.5, "elevon", 1.0)).all()
+    # The paper's 63 deg on an airframe with less travel (the windtunnel command's fixed sweep).
+    small = tiltsitter.SimConfig()
+    small.load_string("[actuators]\nmax_tilt_deg = 45\n", "x")
+    assert np.isfinite(_core.wind_tunnel_moments(small, 15.0, 0.5, "tilt", math.radians(63))).all()
 
 
 def test_parameter_vectors_of_another_length_or_not_finite_are_refused():
@@ -148,8 +175,31 @@ def test_tuner_boundary():
         with pytest.raises(ValueError, match=rf"start {s}: the sweep has starts 0 to {sw.starts - 1}"):
             t.start_point(s)
     t.set_runner(lambda jobs: [[float("nan")] * len(_core.METRIC_NAMES) for _ in jobs])
-    with pytest.raises(ValueError, match="metric success = nan: must be finite"):
+    with pytest.raises(ValueError, match="runner result: metric success = nan: must be finite"):
         t.baseline()
+    ok = [1.0] * len(_core.METRIC_NAMES)
+    ok[_core.METRIC_NAMES.index("pos_error_rms")] = float("inf")
+    t.set_runner(lambda jobs: [ok for _ in jobs])
+    with pytest.raises(ValueError, match=r"metric pos_error_rms = inf: must be finite \(a successful flight\)"):
+        t.baseline()
+
+
+def test_a_recorded_evaluation_whose_flights_all_failed_replays():
+    """Its scenario means are NaN (no successful flight to average): the history keeps them and a
+    resume replays them (the runner's finite-metric check is not the records')."""
+    import math
+    sw = _core.load_sweep(str(REPO / REPO_SWEEP))
+    t = _core.Tuner(sw, 2)
+    t.baseline()
+    failed = [0.0] * len(_core.METRIC_NAMES)
+    failed[_core.METRIC_NAMES.index("pos_error_rms")] = float("nan")  # not read for a failed flight
+    t.set_runner(lambda jobs: [failed for _ in jobs])
+    rec = t.evaluate(t.start_point(0))
+    assert any(math.isnan(v) for m in rec["scenario_means"] for v in m)
+    rec.update(start=0, eval=0, wall_time=0.1, where="history.csv:2")
+    replayed = []
+    result = t.run([rec], replayed.append)
+    assert result["evaluations"] >= 1
 
 
 def test_flight_metrics_raises_for_the_callers_mistakes():
@@ -166,9 +216,11 @@ def test_flight_metrics_raises_for_the_callers_mistakes():
 
 def test_run_flight_arguments():
     c = tiltsitter.SimConfig()
-    for rate in (1e-12, -1.0, float("nan"), 1e6):
+    for rate in (1e-12, -1.0, float("nan")):
         with pytest.raises(ValueError, match="log_rate"):
             _core.run_flight(c, "hover", 0, rate, 0.5)
+    every = _core.run_flight(c, "hover", 0, 1e6, 0.2)  # above the physics rate: every physics step
+    assert len(every["log"]["t"]) == len(_core.run_flight(c, "hover", 0, 1.0 / c.physics_dt, 0.2)["log"]["t"])
     for t in (-1.0, float("nan"), float("inf")):
         with pytest.raises(ValueError, match="max_time"):
             _core.run_flight(c, "hover", 0, 100.0, t)
@@ -186,8 +238,9 @@ def test_to_toml_comments_its_header():
     """A header that is not comment text used to make a document that does not load back."""
     c = tiltsitter.SimConfig()
     c.load_string("[aero]\nflap_efficiency = 0.7\n", "x")
-    text = c.to_toml("tuned by hand\n\n# already a comment")
-    assert text.startswith("# tuned by hand\n#\n# already a comment\n")
+    text = c.to_toml("tuned by hand\n\n  # already a comment\nx\ry\n\n")
+    assert text.startswith("# tuned by hand\n\n  # already a comment\n# x y\n\n")
+    assert c.to_toml("# a\r\n# b\n").startswith("# a\r\n# b\n")  # comment lines as they were
     back = tiltsitter.SimConfig()
     back.load_string(text, "back")
     assert back.to_toml() == c.to_toml()

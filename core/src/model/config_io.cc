@@ -576,12 +576,21 @@ void ValidateParams(VisitFn root, const std::string& origin) {
 std::string ToTomlString(VisitFn root, const std::string& header) {
   Writer w;
   root(w);
-  // The header is comment text: a line that is not a comment yet becomes one, so that the
-  // document loads back whatever the caller wrote there.
+  // The header is comment text: a line with text that is not a comment yet becomes one, so that
+  // the document loads back whatever the caller wrote there; comment and blank lines stay as they
+  // are (a CR before the line break too), a lone CR inside a line is a blank.
   std::string out;
-  std::istringstream lines(header);
-  for (std::string line; std::getline(lines, line);)
-    out += (line.rfind('#', 0) == 0 ? line : (line.empty() ? "#" : "# " + line)) + "\n";
+  for (size_t start = 0; start < header.size();) {
+    const size_t end = header.find('\n', start);
+    std::string line = header.substr(start, end == std::string::npos ? std::string::npos : end - start);
+    start = end == std::string::npos ? header.size() : end + 1;
+    const bool crlf = !line.empty() && line.back() == '\r';
+    if (crlf) line.pop_back();
+    std::replace(line.begin(), line.end(), '\r', ' ');
+    const size_t first = line.find_first_not_of(" \t");
+    if (first != std::string::npos && line[first] != '#') line = "# " + line;
+    out += line + (crlf ? "\r\n" : "\n");
+  }
   return out + w.out_.str();
 }
 

@@ -78,7 +78,7 @@ void Validate(T& root, const std::string& origin = "<defaults>") {
 std::string Printable(std::string_view text);
 
 // Writes `root` as a commented TOML document (unit and source on every key), after `header`
-// (comment lines: a line without a leading '#' gets "# ").
+// (comment lines: a line with text that does not start with '#' gets "# ").
 std::string ToTomlString(VisitFn root, const std::string& header);
 template <Visitable T>
 std::string ToToml(T& root, const std::string& header = "") {
