@@ -143,6 +143,8 @@ void BindFlight(py::module_& m) {
       py::arg("config"), py::arg("scenario") = "mission", py::arg("seed") = 0, py::arg("log_rate") = 100.0,
       py::arg("max_time") = 0.0, py::arg("progress") = py::none(), py::arg("plant_effectiveness") = false,
       "Fly a built-in scenario with the baseline controller; returns {'log': {column: array}, 'summary': {...}}.\n"
+      "The wind is the config's: a scenario's default preset is not applied here (set it with\n"
+      "config.set_wind_preset(name), as `tiltsitter fly` does).\n"
       "plant_effectiveness: also record the plant's pitch effectiveness in each transition window\n"
       "(finite differences of the force model; slower).");
 }

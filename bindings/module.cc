@@ -290,6 +290,9 @@ PYBIND11_MODULE(_core, m) {
       "balances it (below 1 m/s the weight, above it the force along the flight path), 'max_thrust'}.");
   m.def("section_coefficients",
         [](const SimConfig& c, py::array_t<double, py::array::c_style | py::array::forcecast> alpha) {
+          if (alpha.ndim() > 1)
+            throw py::value_error("section_coefficients: alpha must be a number or a 1-D array; got shape " +
+                                  ShapeText(alpha));
           const AeroModel model(c.airframe);
           const double ar = c.airframe.wing.aspect_ratio();
           py::array_t<double> cl(alpha.size()), cd(alpha.size()), cm(alpha.size());
@@ -367,12 +370,19 @@ PYBIND11_MODULE(_core, m) {
       "(6,) (tilt_L, tilt_R, thrust_L, thrust_R, elevon_L, elevon_R; rad, static thrust N, within the "
       "airframe's limits), actuators at rest. Aerodynamics and rotors only: no gravity, no ground.");
   m.def("wind_mean_profile", [](const SimConfig& c, py::array_t<double, py::array::c_style | py::array::forcecast> h) {
+        if (h.ndim() > 1)
+          throw py::value_error("wind_mean_profile: height must be a number or a 1-D array; got shape " + ShapeText(h));
         WindField f;
         f.Reset(c.wind, 0);
         py::array_t<double> out(h.size());
         const double* in = h.data();
         double* o = out.mutable_data();
-        for (py::ssize_t i = 0; i < h.size(); ++i) o[i] = f.MeanFactor(in[i]);
+        for (py::ssize_t i = 0; i < h.size(); ++i) {
+          if (!std::isfinite(in[i]))
+            throw py::value_error("wind_mean_profile: height[" + std::to_string(i) + "] = " + ShortestDecimal(in[i]) +
+                                  ": must be finite");
+          o[i] = f.MeanFactor(in[i]);
+        }
         return py::make_tuple(out, Vec(f.mean_W()));
       },
       py::arg("config"), py::arg("height"),

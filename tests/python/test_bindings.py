@@ -244,3 +244,19 @@ def test_to_toml_comments_its_header():
     back = tiltsitter.SimConfig()
     back.load_string(text, "back")
     assert back.to_toml() == c.to_toml()
+
+
+def test_profile_helpers_take_numbers_and_1d_arrays_only():
+    c = tiltsitter.SimConfig()
+    c.set_wind_preset("north_4")
+    f, mean = _core.wind_mean_profile(c, np.array([1.0, 10.0, 20.0]))
+    assert f[1] == pytest.approx(1.0) and f[0] < 1.0 < f[2] and np.linalg.norm(mean) == pytest.approx(4.0)
+    assert _core.wind_mean_profile(c, 10.0)[0].shape == (1,)
+    with pytest.raises(ValueError, match=r"height\[1\] = nan: must be finite"):
+        _core.wind_mean_profile(c, [1.0, float("nan")])
+    with pytest.raises(ValueError, match=r"1-D array; got shape \(2, 2\)"):
+        _core.wind_mean_profile(c, np.ones((2, 2)))
+    cl, cd, cm = _core.section_coefficients(c, np.radians([0.0, 5.0]))
+    assert cl[0] == pytest.approx(0.0, abs=1e-12) and cl[1] > 0
+    with pytest.raises(ValueError, match=r"1-D array; got shape \(2, 2\)"):
+        _core.section_coefficients(c, np.zeros((2, 2)))
