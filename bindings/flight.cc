@@ -106,11 +106,9 @@ void BindFlight(py::module_& m) {
       [](const SimConfig& config, const std::string& scenario, std::uint64_t seed, double log_rate,
          double max_time, py::object progress, bool plant_effectiveness) {
         const Scenario sc = MakeScenario(scenario);
-        const double physics_rate = 1.0 / config.sim.physics_dt;
+        // (A rate above the physics rate logs every physics step: RunFlight's decimation is at least 1.)
         if (!(log_rate == 0 || log_rate >= 1e-3))
           throw py::value_error("log_rate = " + ShortestDecimal(log_rate) + ": must be 0 (no log) or >= 0.001 Hz");
-        // A rate above the physics rate logs every physics step (a row per step is the most there is).
-        if (log_rate > physics_rate) log_rate = physics_rate;
         if (!(max_time >= 0 && std::isfinite(max_time)))
           throw py::value_error("max_time = " + ShortestDecimal(max_time) +
                                 ": must be a finite number of seconds >= 0 (0: the scenario's own limit)");

@@ -86,6 +86,16 @@ void CheckPitch(double pitch) {
     throw py::value_error("pitch = " + ShortestDecimal(pitch) + ": must be a finite angle in [-2 pi, 2 pi] rad");
 }
 
+// A Simulator getter under the one-thread guard (a getter while another thread steps would read
+// a state in the middle of its update).
+template <class Fn>
+auto Guarded(Fn fn) {
+  return [fn](const Simulator& s) {
+    InUse guard(&s, "Simulator");
+    return fn(s);
+  };
+}
+
 py::array_t<double> Vec(const Eigen::Vector3d& v) { return py::array_t<double>(3, v.data()); }
 py::array_t<double> Quat(const Eigen::Quaterniond& q) {
   const double d[4] = {q.w(), q.x(), q.y(), q.z()};
@@ -209,46 +219,28 @@ PYBIND11_MODULE(_core, m) {
              }
            },
            py::arg("command"), py::arg("n") = 1, "Advance n physics steps holding the command (6,).")
-      .def_property_readonly("time", [](const Simulator& s) {
-        InUse guard(&s, "Simulator");
-        return s.time();
-      })
-      .def_property_readonly("p_W", [](const Simulator& s) {
-        InUse guard(&s, "Simulator"); return Vec(s.state().p_W); })
-      .def_property_readonly("v_W", [](const Simulator& s) {
-        InUse guard(&s, "Simulator"); return Vec(s.state().v_W); })
-      .def_property_readonly("q_WB", [](const Simulator& s) {
-        InUse guard(&s, "Simulator"); return Quat(s.state().q_WB); }, "(w, x, y, z)")
-      .def_property_readonly("w_B", [](const Simulator& s) {
-        InUse guard(&s, "Simulator"); return Vec(s.state().w_B); })
-      .def_property_readonly("euler_zxy", [](const Simulator& s) {
-        InUse guard(&s, "Simulator");
+      .def_property_readonly("time", Guarded([](const Simulator& s) { return s.time(); }))
+      .def_property_readonly("p_W", Guarded([](const Simulator& s) { return Vec(s.state().p_W); }))
+      .def_property_readonly("v_W", Guarded([](const Simulator& s) { return Vec(s.state().v_W); }))
+      .def_property_readonly("q_WB", Guarded([](const Simulator& s) { return Quat(s.state().q_WB); }), "(w, x, y, z)")
+      .def_property_readonly("w_B", Guarded([](const Simulator& s) { return Vec(s.state().w_B); }))
+      .def_property_readonly("euler_zxy", Guarded([](const Simulator& s) {
         const EulerZXY e = EulerZXYFromQuat(s.state().q_WB);
         return Vec(Eigen::Vector3d(e.roll, e.pitch, e.yaw));
-      }, "(roll, pitch, yaw) rad, ZXY")
-      .def_property_readonly("actuator_state", [](const Simulator& s) {
-        InUse guard(&s, "Simulator"); return Arr6(s.actuator_state()); })
-      .def_property_readonly("wind_W", [](const Simulator& s) {
-        InUse guard(&s, "Simulator"); return Vec(s.wind_W()); })
-      .def_property_readonly("force_B", [](const Simulator& s) {
-        InUse guard(&s, "Simulator"); return Vec(s.wrench_B().force_B); })
-      .def_property_readonly("torque_B", [](const Simulator& s) {
-        InUse guard(&s, "Simulator"); return Vec(s.wrench_B().torque_B); })
-      .def_property_readonly("contact", [](const Simulator& s) {
-        InUse guard(&s, "Simulator"); return s.contacts().any; })
-      .def_property_readonly("tail_contact", [](const Simulator& s) {
-        InUse guard(&s, "Simulator"); return s.contacts().tail; })
-      .def_property_readonly("diverged", [](const Simulator& s) {
-        InUse guard(&s, "Simulator");
-        return s.diverged();
-      },
+      }), "(roll, pitch, yaw) rad, ZXY")
+      .def_property_readonly("actuator_state", Guarded([](const Simulator& s) { return Arr6(s.actuator_state()); }))
+      .def_property_readonly("wind_W", Guarded([](const Simulator& s) { return Vec(s.wind_W()); }))
+      .def_property_readonly("force_B", Guarded([](const Simulator& s) { return Vec(s.wrench_B().force_B); }))
+      .def_property_readonly("torque_B", Guarded([](const Simulator& s) { return Vec(s.wrench_B().torque_B); }))
+      .def_property_readonly("contact", Guarded([](const Simulator& s) { return s.contacts().any; }))
+      .def_property_readonly("tail_contact", Guarded([](const Simulator& s) { return s.contacts().tail; }))
+      .def_property_readonly("diverged", Guarded([](const Simulator& s) { return s.diverged(); }),
                              "True once a step violated a divergence bound; step() is then a no-op until reset")
-      .def_property_readonly("divergence_reason", [](const Simulator& s) {
-        InUse guard(&s, "Simulator"); return std::string(s.divergence_reason()); },
+      .def_property_readonly("divergence_reason",
+                             Guarded([](const Simulator& s) { return std::string(s.divergence_reason()); }),
                              "'none', 'nan_wind', 'nan_wrench', 'nan_state', 'physics_blowup', 'out_of_bounds', "
                              "'overspeed' or 'overrate'")
-      .def("measurements", [](const Simulator& s) {
-        InUse guard(&s, "Simulator");
+      .def("measurements", Guarded([](const Simulator& s) {
         const Measurements& m = s.measurements();
         py::dict d;
         d["gyro_B"] = Vec(m.gyro_B);
@@ -262,7 +254,7 @@ PYBIND11_MODULE(_core, m) {
         d["lidar_range"] = m.lidar_range;
         d["lidar_valid"] = m.lidar_valid;
         return d;
-      });
+      }));
 
   m.def("effectiveness", [](const SimConfig& c, double airspeed, double pitch) {
         CheckAirspeed(airspeed);
@@ -340,13 +332,15 @@ PYBIND11_MODULE(_core, m) {
         // Within the simulator's divergence bounds (sim.max_speed, sim.max_body_rate): beyond them
         // no flight gets there, and the force model overflows to NaN for huge values.
         const auto bounded = [](const Eigen::Vector3d& x, double max, const char* what, const char* unit) {
-          if (!(x.stableNorm() <= max))
-            throw py::value_error(std::string("|") + what + "| = " + ShortestDecimal(x.stableNorm()) + " " + unit +
+          const double norm = x.stableNorm();
+          if (!(norm <= max))
+            throw py::value_error(std::string("|") + what + "| = " + ShortestDecimal(norm) + " " + unit +
                                   ": must be at most " + ShortestDecimal(max) + " (the config's divergence bound, at most 1000)");
         };
         // Capped too: a config may raise its bounds past where the force model stays finite.
-        bounded(body.v_W, std::min(c.sim.max_speed, 1000.0), "v_W", "m/s");
-        bounded(wind, std::min(c.sim.max_speed, 1000.0), "wind_W", "m/s");
+        const double max_speed = std::min(c.sim.max_speed, 1000.0);
+        bounded(body.v_W, max_speed, "v_W", "m/s");
+        bounded(wind, max_speed, "wind_W", "m/s");
         bounded(body.w_B, std::min(c.sim.max_body_rate, 1000.0), "w_B", "rad/s");
         const ActuatorVector act = ToActuators(actuators);
         const ActuatorVector lo = ActuatorLower(c.airframe), hi = ActuatorUpper(c.airframe);

@@ -85,14 +85,14 @@ Metrics FlyMetricsFromText(const std::string& base_toml, const ScenarioSpec& sce
   // parameter point the config rejects: it raises instead of passing for a failed flight.
   MakeScenario(scenario.name);
   if (!scenario.wind.empty() && scenario.wind != "base") WindPreset(scenario.wind);
-  {
-    SimConfig probe = base;
-    std::set<std::string> paths;
-    for (const auto& f : RealConfigFields(probe)) paths.insert(f.first);
-    for (const auto& o : overrides)
-      if (!paths.count(o.first))
-        throw ConfigError("override path '" + o.first + "': not a real-valued config path");
-  }
+  static const std::set<std::string> kPaths = [] {  // every SimConfig has the same fields
+    SimConfig c;
+    std::set<std::string> p;
+    for (const auto& f : RealConfigFields(c)) p.insert(f.first);
+    return p;
+  }();
+  for (const auto& o : overrides)
+    if (!kPaths.count(o.first)) throw ConfigError("override path '" + o.first + "': not a real-valued config path");
   try {
     return FlyMetrics(base, scenario, overrides, seed);
   } catch (const ConfigError&) {

@@ -1,6 +1,7 @@
 #include "tiltsitter/sim/flight.h"
 
 #include <algorithm>
+#include <limits>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -228,7 +229,13 @@ FlightResult RunFlight(const SimConfig& config, const Scenario& sc, std::uint64_
   FlightManager fm(cp, sc.plan);
   const double dt = config.sim.physics_dt;
   const int ctrl_every = ControlEvery(config);
-  const int log_every = opt.log_rate > 0 ? std::max(1, static_cast<int>(std::lround(1.0 / (opt.log_rate * dt)))) : 0;
+  // Physics steps per log row: at least 1, and saturated below int's range (a tiny rate overflowed
+  // the conversion into a row per step).
+  const int log_every =
+      opt.log_rate > 0
+          ? static_cast<int>(std::clamp(std::round(1.0 / (opt.log_rate * dt)), 1.0,
+                                        static_cast<double>(std::numeric_limits<int>::max())))
+          : 0;
   const double max_time = std::min(opt.max_time > 0 ? opt.max_time : sc.max_time, kMaxFlightTime);
   const std::int64_t max_steps = static_cast<std::int64_t>(std::ceil(max_time / dt));
 
