@@ -13,7 +13,6 @@
 // A base file named by the input is read relative to the working directory (absent: an error).
 #include <cmath>
 #include <cstdint>
-#include <sstream>
 #include <string>
 
 #include "fuzz_util.h"
@@ -28,15 +27,6 @@ constexpr const char* kOrigin = "fuzz_calibration.toml";
   tiltsitter::fuzz::Finding("fuzz_calibration", what, detail);
 }
 
-void CheckError(const std::string& msg) {
-  if (msg.empty()) Finding("empty ConfigError");
-  std::istringstream lines(msg);
-  for (std::string line; std::getline(lines, line);) {
-    if (line.rfind(kOrigin, 0) != 0 || line.size() <= std::string(kOrigin).size() + 2)
-      Finding("a ConfigError line does not name the targets file", msg);
-  }
-}
-
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -46,7 +36,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     s = LoadCalibration(text, kOrigin);
   } catch (const tiltsitter::ConfigError& e) {
-    CheckError(e.what());
+    tiltsitter::fuzz::CheckErrorNamesOrigin("fuzz_calibration", kOrigin, "targets file", e.what());
     return 0;
   } catch (const std::exception& e) {
     Finding(std::string("exception other than ConfigError: ") + e.what());

@@ -11,7 +11,6 @@
 // A base file named by the input is read relative to the working directory (absent: an error).
 #include <cmath>
 #include <cstdint>
-#include <sstream>
 #include <string>
 
 #include "fuzz_util.h"
@@ -25,15 +24,6 @@ constexpr const char* kOrigin = "fuzz_sweep.toml";
   tiltsitter::fuzz::Finding("fuzz_sweep", what, detail);
 }
 
-void CheckError(const std::string& msg) {
-  if (msg.empty()) Finding("empty ConfigError");
-  std::istringstream lines(msg);
-  for (std::string line; std::getline(lines, line);) {
-    if (line.rfind(kOrigin, 0) != 0 || line.size() <= std::string(kOrigin).size() + 2)
-      Finding("a ConfigError line does not name the sweep file", msg);
-  }
-}
-
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -42,7 +32,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     s = tiltsitter::optim::LoadSweep(text, kOrigin);
   } catch (const tiltsitter::ConfigError& e) {
-    CheckError(e.what());
+    tiltsitter::fuzz::CheckErrorNamesOrigin("fuzz_sweep", kOrigin, "sweep file", e.what());
     return 0;
   } catch (const std::exception& e) {
     Finding(std::string("exception other than ConfigError: ") + e.what());

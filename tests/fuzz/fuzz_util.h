@@ -4,6 +4,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <sstream>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -18,6 +19,18 @@ namespace tiltsitter::fuzz {
   std::fprintf(stderr, "%s contract violation: %s\n%.*s\n", harness, what.c_str(), static_cast<int>(detail.size()),
                detail.data());
   std::abort();
+}
+
+// A ConfigError keeps its contract: not empty, and every line names the input (`origin`) and says
+// something after it (`file` says which input in the report: "sweep file", "targets file").
+inline void CheckErrorNamesOrigin(const char* harness, const std::string& origin, const char* file,
+                                  const std::string& msg) {
+  if (msg.empty()) Finding(harness, "empty ConfigError");
+  std::istringstream lines(msg);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.rfind(origin, 0) != 0 || line.size() <= origin.size() + 2)
+      Finding(harness, std::string("a ConfigError line does not name the ") + file, msg);
+  }
 }
 
 // Every field value in visit order (reals in file units, integers, choice strings): cheaper than Flatten.
